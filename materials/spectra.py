@@ -1,0 +1,152 @@
+"""Absorption spectra of the skin chromophores, in mm⁻¹, linearly interpolated from published tables.
+
+Every function takes `wavelength_nm` (scalar or array) and refuses wavelengths outside 470–1700 nm
+unless `allow_extrapolation=True` (then 250–2000 nm, each table holding its end value). Sources and
+flags are in `data/SOURCES.md`; the choices made where the data leave gaps are documented here.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from materials.tables import spectrum
+from materials.wavelength import check_wavelength_nm
+
+#: Water volume fraction of whole blood. Assumption (no table states it): ≈ 0.8 for Hct ≈ 45 %;
+#: Bosschaart's whole-blood μa is 0.75–0.84 × pure water at 1425–1475 nm, consistent with it.
+#: Used to add the blood's own water below 1000 nm (Prahl's table is haemoglobin only).
+BLOOD_WATER_FRACTION = 0.80
+#: Prahl's haemoglobin table (150 g/L) is used up to here; Bosschaart 2014 whole blood above.
+BLOOD_SPLICE_NM = 1000.0
+#: Above the splice Bosschaart is scaled to meet Prahl at 1000 nm; the scale relaxes linearly to 1
+#: over this many nm (the two data sets differ by −10 % oxy / −36 % deoxy at 1000 nm).
+BLOOD_SPLICE_TAPER_NM = 100.0
+#: Melanosome interior μa at 500 nm, both species: 519 cm⁻¹ (Jacques 2013, eq. 8 and section 5.3).
+MELANOSOME_MUA500_MM = 51.9
+#: Power-law exponents m of μa ∝ λ^−m beyond the Sarna & Swartz data (Jacques 2013, Fig. 12 legend).
+EUMELANIN_TAIL_EXPONENT = 2.46
+PHEOMELANIN_TAIL_EXPONENT = 3.81
+#: Lipid: van Veen 2005 up to its end (1098 nm), the digitized Nachabé-figure curve from 1100 nm
+#: (as flagged in SOURCES.md), and below 429 nm where van Veen starts.
+LIPID_VANVEEN_RANGE_NM = (429.0, 1098.0)
+LIPID_DIGITIZED_FROM_NM = 1100.0
+
+_PRAHL = "hemoglobin_molar_extinction_prahl"
+_BOSSCHAART = "blood_whole_bosschaart2014"
+
+
+def _fraction(field: str, value: float) -> float:
+    value = float(value)
+    if not 0.0 <= value <= 1.0:
+        raise ValueError(f"{field} must be in [0, 1], got {value:g}")
+    return value
+
+
+def _interp(wavelength: np.ndarray, table: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    return np.interp(wavelength, table[0], table[1])
+
+
+def water_mua_mm(wavelength_nm: ArrayLike, allow_extrapolation: bool = False) -> np.ndarray:
+    """Pure water μa (mm⁻¹), Segelstein 1981 (room temperature; no 37 °C table is available)."""
+    wavelength = check_wavelength_nm(wavelength_nm, allow_extrapolation)
+    return _interp(wavelength, spectrum("water_segelstein1981", "mua_cm-1")) / 10.0
+
+
+def hemoglobin_mua_mm(wavelength_nm: ArrayLike, saturation: float,
+                      allow_extrapolation: bool = False) -> np.ndarray:
+    """Haemoglobin μa of blood at 150 g/L (mm⁻¹), Prahl 1998, water excluded; defined to 1000 nm."""
+    wavelength = check_wavelength_nm(wavelength_nm, allow_extrapolation)
+    if wavelength.max() > BLOOD_SPLICE_NM:
+        raise ValueError(f"wavelength_nm must be <= {BLOOD_SPLICE_NM:g} nm for Prahl's haemoglobin "
+                         f"table, got {wavelength.max():g}; use blood_mua_mm beyond")
+    s = _fraction("saturation", saturation)
+    oxy = _interp(wavelength, spectrum(_PRAHL, "mua_blood_HbO2_150gL_cm-1_derived"))
+    deoxy = _interp(wavelength, spectrum(_PRAHL, "mua_blood_Hb_150gL_cm-1_derived"))
+    return (s * oxy + (1.0 - s) * deoxy) / 10.0
+
+
+def _whole_blood(wavelength: np.ndarray, prahl_column: str, bosschaart_column: str) -> np.ndarray:
+    """One saturation end-member of whole-blood μa (mm⁻¹), water included, spliced at 1000 nm."""
+    prahl = spectrum(_PRAHL, prahl_column)
+    water = spectrum("water_segelstein1981", "mua_cm-1")
+    bosschaart = spectrum(_BOSSCHAART, bosschaart_column)
+    splice = np.array([BLOOD_SPLICE_NM, *np.ravel(wavelength)])
+    below = (_interp(splice, prahl) + BLOOD_WATER_FRACTION * _interp(splice, water)) / 10.0
+    scale = below[0] / _interp(splice[:1], bosschaart)[0]
+    taper = np.clip(1.0 - (wavelength - BLOOD_SPLICE_NM) / BLOOD_SPLICE_TAPER_NM, 0.0, 1.0)
+    above = _interp(wavelength, bosschaart) * (1.0 + (scale - 1.0) * taper)
+    return np.where(wavelength <= BLOOD_SPLICE_NM, below[1:].reshape(wavelength.shape), above)
+
+
+def blood_mua_mm(wavelength_nm: ArrayLike, saturation: float,
+                 allow_extrapolation: bool = False) -> np.ndarray:
+    """Whole-blood μa (mm⁻¹) at oxygen saturation `saturation`, **including the blood's own water**.
+
+    ≤ 1000 nm: Prahl's HbO2/Hb at 150 g/L plus `BLOOD_WATER_FRACTION` × water. > 1000 nm:
+    Bosschaart et al. 2014 whole blood (which already contains its water), scaled to meet the
+    Prahl value at 1000 nm and relaxed back to the plain table by 1100 nm. Linear in saturation
+    between the SO2 = 0 and SO2 > 98 % end members.
+    """
+    wavelength = check_wavelength_nm(wavelength_nm, allow_extrapolation)
+    s = _fraction("saturation", saturation)
+    oxy = _whole_blood(wavelength, "mua_blood_HbO2_150gL_cm-1_derived", "mua_oxy_SO2gt98_literature_mm-1")
+    deoxy = _whole_blood(wavelength, "mua_blood_Hb_150gL_cm-1_derived", "mua_deoxy_SO2eq0_literature_mm-1")
+    return s * oxy + (1.0 - s) * deoxy
+
+
+def lipid_mua_mm(wavelength_nm: ArrayLike, allow_extrapolation: bool = False,
+                 gap_mua_mm: float | None = None) -> np.ndarray:
+    """Lipid (fat) μa (mm⁻¹): van Veen 2005 to 1098 nm, the digitized curve 1100–1598 nm.
+
+    No lipid-only data exist from 1598 to 1700 nm (a gap): there μa is `gap_mua_mm`, or, when it is
+    None, the last measured value held constant (0.0165 mm⁻¹; the true curve rises toward the
+    1710 nm C–H band, so this likely underestimates fat absorption there). The van Veen and
+    digitized curves disagree near their junction (0.049 vs 0.020 mm⁻¹ at 1098/1101 nm); the flag
+    in SOURCES.md (van Veen below 1098 nm, digitized only 1100–1600 nm) is followed, so μa drops
+    there. spectralLIB's fat column is not used (flagged as a placeholder).
+    """
+    wavelength = check_wavelength_nm(wavelength_nm, allow_extrapolation)
+    vv_x, vv_y = spectrum("lipid_absorption_vanveen2005", "mua_cm-1_derived")
+    dg_x, dg_y = spectrum("lipid_absorption_digitized_400_1600nm", "mua_cm-1")
+    low, high = LIPID_VANVEEN_RANGE_NM
+    head, tail = dg_x < low, dg_x >= LIPID_DIGITIZED_FROM_NM
+    body = (vv_x >= low) & (vv_x <= high)
+    x = np.concatenate([dg_x[head], vv_x[body], dg_x[tail]])
+    y = np.concatenate([dg_y[head], vv_y[body], dg_y[tail]]) / 10.0
+    mua = np.interp(wavelength, x, y)
+    if gap_mua_mm is not None:
+        if not gap_mua_mm >= 0.0:
+            raise ValueError(f"gap_mua_mm must be >= 0 mm^-1, got {gap_mua_mm:g}")
+        mua = np.where(wavelength > x[-1], gap_mua_mm, mua)
+    return mua
+
+
+def _melanosome(wavelength: np.ndarray, species: str, exponent: float) -> np.ndarray:
+    """Melanosome μa: Sarna & Swartz shape scaled to 519 cm⁻¹ at 500 nm, power law past the data."""
+    x, ext = spectrum("melanin_extinction_sarna_swartz", "ext_cm-1_per_mg_per_mL",
+                      where=("species", species))
+    shape = np.interp(wavelength, x, ext) / np.interp(500.0, x, ext)
+    last = ext[-1] / np.interp(500.0, x, ext)
+    tail = last * (wavelength / x[-1]) ** (-exponent)
+    return MELANOSOME_MUA500_MM * np.where(wavelength <= x[-1], shape, tail)
+
+
+def eumelanosome_mua_mm(wavelength_nm: ArrayLike, allow_extrapolation: bool = False) -> np.ndarray:
+    """Eumelanin melanosome interior μa (mm⁻¹). Data to 820 nm, then ∝ λ^−2.46 (anchored there)."""
+    wavelength = check_wavelength_nm(wavelength_nm, allow_extrapolation)
+    return _melanosome(wavelength, "eumelanin", EUMELANIN_TAIL_EXPONENT)
+
+
+def pheomelanosome_mua_mm(wavelength_nm: ArrayLike, allow_extrapolation: bool = False) -> np.ndarray:
+    """Pheomelanin melanosome interior μa (mm⁻¹). Data to 829 nm, then ∝ λ^−3.81 (anchored there)."""
+    wavelength = check_wavelength_nm(wavelength_nm, allow_extrapolation)
+    return _melanosome(wavelength, "pheomelanin", PHEOMELANIN_TAIL_EXPONENT)
+
+
+def melanosome_mua_mm(wavelength_nm: ArrayLike, pheomelanin_ratio: float = 0.0,
+                      allow_extrapolation: bool = False) -> np.ndarray:
+    """μa of a melanosome (mm⁻¹) whose melanin is a fraction `pheomelanin_ratio` pheomelanin."""
+    p = _fraction("pheomelanin_ratio", pheomelanin_ratio)
+    eu = eumelanosome_mua_mm(wavelength_nm, allow_extrapolation)
+    pheo = pheomelanosome_mua_mm(wavelength_nm, allow_extrapolation) if p > 0.0 else 0.0
+    return (1.0 - p) * eu + p * pheo
