@@ -1,0 +1,145 @@
+"""Scene models for what is imaged: the skin site, the layer stack, demographics and veins.
+
+World frame (mm): skin surface through the origin, z up out of the skin, x transverse, y along
+the limb. Depths are positive distances below the local skin surface along its normal.
+"""
+from __future__ import annotations
+
+from typing import Annotated, Literal, Union
+
+from materials.demographics import BMI_RANGE
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from .fields import FitzpatrickType, Name, Vec2, Vec3, interval
+from .layer_defaults import Region
+
+__all__ = [
+    "PlanarSite",
+    "ForearmSite",
+    "Site",
+    "LayerSpec",
+    "MuscleSpec",
+    "Layers",
+    "Demographics",
+    "Vein",
+    "LAYER_NAMES",
+    "VENOUS_SATURATION",
+]
+
+#: The layer stack, top to bottom; muscle is semi-infinite (planar) or the limb's core (forearm).
+LAYER_NAMES = ("epidermis", "dermis", "subcutaneous_fat", "muscle")
+#: Default venous oxygen saturation, equal to `materials.tissue("venous_blood").saturation`
+#: (the mcxyz blood default; a peer-reviewed forearm venous SO2 is still a gap).
+VENOUS_SATURATION = 0.75
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class PlanarSite(_Model):
+    """A flat skin patch centred on the origin; layers are slabs below the plane z = 0."""
+
+    kind: Literal["planar"]
+    region: Region
+    #: Patch extent (x, y) in mm; the patch spans [-x/2, x/2] x [-y/2, y/2].
+    size_mm: Annotated[Vec2, Field(description="patch extent (x, y), mm")]
+
+    @field_validator("size_mm")
+    @classmethod
+    def _positive_size(cls, value: tuple[float, float]) -> tuple[float, float]:
+        if not all(0 < v <= 1000 for v in value):
+            raise ValueError(f"must be in (0, 1000] mm in x and y, got {list(value)}")
+        return value
+
+
+class ForearmSite(_Model):
+    """A limb as coaxial cylinders along y with axis through (x = 0, z = -radius); skin top at z = 0."""
+
+    kind: Literal["forearm"]
+    region: Region
+    #: Outer (skin) radius, mm.
+    radius_mm: Annotated[float, interval(5, 200, "mm")]
+    #: Length along y, mm; the limb spans y in [-length/2, length/2].
+    length_mm: Annotated[float, interval(0, 2000, "mm", lo_open=True)]
+
+
+Site = Annotated[Union[PlanarSite, ForearmSite], Field(discriminator="kind")]
+
+_Thickness = Annotated[float, interval(0, 100, "mm", lo_open=True)]
+
+
+class LayerSpec(_Model):
+    """One skin layer: thickness (None = documented default / from BMI) and tissue overrides.
+
+    `tissue` maps `materials.Tissue` field names (e.g. `blood_fraction`) to values that replace the
+    defaults of `materials.tissue(<layer name>)`.
+    """
+
+    thickness_mm: _Thickness | None = None
+    tissue: dict[str, float] = {}
+
+
+class MuscleSpec(_Model):
+    """The deepest layer (no thickness): only tissue overrides."""
+
+    tissue: dict[str, float] = {}
+
+
+class Layers(_Model):
+    """Epidermis, dermis, subcutaneous fat and muscle, top to bottom."""
+
+    epidermis: LayerSpec = LayerSpec()
+    dermis: LayerSpec = LayerSpec()
+    #: Thickness None: from BMI via `materials.demographics.subcutaneous_fat_thickness_mm`.
+    subcutaneous_fat: LayerSpec = LayerSpec()
+    muscle: MuscleSpec = MuscleSpec()
+
+    def spec(self, name: str) -> LayerSpec | MuscleSpec:
+        """The spec of layer `name` (one of LAYER_NAMES)."""
+        return getattr(self, name)
+
+
+class Demographics(_Model):
+    """Subject parameters that set epidermal melanin and subcutaneous-fat thickness (BMI in kg/m^2,
+    range from `materials.demographics.BMI_RANGE`)."""
+
+    fitzpatrick: FitzpatrickType
+    bmi: Annotated[float, interval(*BMI_RANGE, "kg/m^2")]
+
+
+class Vein(_Model):
+    """A vein: a tube of venous blood around a centreline.
+
+    `points` are control points (x_mm, y_mm, depth_mm): (x, y) pick the skin-surface point above
+    the centre (world x, y), depth is the centre's distance below that surface point along the
+    surface normal. With `spline` the points are joined by a smooth curve, else by straight lines;
+    both are sampled every `step_mm` where the site is curved or the line is a spline.
+    """
+
+    name: Name
+    points: Annotated[list[Vec3], Field(min_length=2)]
+    radius_mm: Annotated[float, interval(0, 10, "mm", lo_open=True)]
+    #: Oxygen saturation of the blood, 0..1.
+    saturation: Annotated[float, interval(0, 1)] = VENOUS_SATURATION
+    spline: bool = False
+    step_mm: Annotated[float, interval(0, 10, "mm", lo_open=True)] = 0.5
+    #: Names of veins this one may touch or overlap (a junction, e.g. the median cubital vein).
+    junction_with: list[Name] = []
+
+    @field_validator("points")
+    @classmethod
+    def _positive_depths(cls, points: list[tuple[float, float, float]]) -> list:
+        for i, (_, _, depth) in enumerate(points):
+            if not 0 < depth <= 100:
+                raise ValueError(f"point {i}: depth_mm must be in (0, 100] mm, got {depth:g}")
+        for i in range(1, len(points)):
+            if points[i] == points[i - 1]:
+                raise ValueError(f"points {i - 1} and {i} are the same point {list(points[i])}")
+        return points
+
+    @model_validator(mode="after")
+    def _no_self_junction(self) -> Vein:
+        if self.name in self.junction_with:
+            raise ValueError(f"junction_with: a vein cannot form a junction with itself ({self.name!r})")
+        return self

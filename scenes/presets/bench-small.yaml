@@ -1,0 +1,57 @@
+# bench-small: the default leaderboard input. A small flat patch of volar forearm skin with three
+# veins of different depth and diameter, one 160 x 128 px NIR camera and two 940 nm LED arrays.
+# Everything here is a design choice for a fast, well-posed benchmark, not a measured subject.
+name: bench-small
+description: 40 x 40 mm forearm patch, three veins (depth 2-4 mm, diameter 1-3 mm), one NIR camera, 940 nm LEDs.
+site:
+  kind: planar
+  region: forearm_anterior
+  size_mm: [40.0, 40.0]
+demographics:
+  fitzpatrick: 3
+  bmi: 25.0          # subcutaneous fat from BMI (materials model): 5.0 mm, below 1.27 mm of skin
+veins:
+  - name: shallow
+    points: [[-8.0, -20.0, 2.0], [-8.0, 20.0, 2.0]]
+    radius_mm: 0.5
+  - name: medium
+    points: [[0.0, -20.0, 3.0], [4.0, 20.0, 3.0]]
+    radius_mm: 1.0
+  - name: deep
+    points: [[9.0, -20.0, 4.0], [11.0, 0.0, 4.2], [9.0, 20.0, 4.0]]
+    radius_mm: 1.5
+    spline: true
+cameras:
+  - name: nir
+    kind: nir
+    width_px: 160
+    height_px: 128
+    fx: 600.0          # field of view 32 x 25.6 mm at 120 mm, inside the patch
+    fy: 600.0
+    cx: 80.0
+    cy: 64.0
+    sensor: firefly_mv
+    exposure_s: 0.01
+    position_mm: [0.0, 0.0, 120.0]
+    look_at_mm: [0.0, 0.0, 0.0]
+    up: [0.0, 1.0, 0.0]
+leds:
+  # Eight diodes per side, 4 mm pitch; spectrum and beam from the Epitex SMC870 template
+  # (40 nm half width, 10 mW/sr at 50 mA, 55 deg half angle; research/sensors.md section 4).
+  - &led
+    name: left
+    line: {start_mm: [-40.0, -14.0, 60.0], end_mm: [-40.0, 14.0, 60.0], count: 8}
+    aim_point_mm: [0.0, 0.0, 0.0]
+    peak_nm: 940.0
+    fwhm_nm: 40.0
+    radiant_intensity_mW_sr: 10.0
+    half_angle_deg: 55.0
+  - <<: *led
+    name: right
+    line: {start_mm: [40.0, -14.0, 60.0], end_mm: [40.0, 14.0, 60.0], count: 8}
+render:
+  bands_nm: [940.0]
+  spp: 64
+  interface: fast
+  max_depth: 3000
+  seed: 0

@@ -1,0 +1,33 @@
+"""Scene model for how to render: spectral bands, samples, skin-interface mode, path depth, seed."""
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+from .fields import interval
+
+__all__ = ["RenderSettings"]
+
+
+class RenderSettings(BaseModel):
+    """Render settings: each band is rendered monochromatically and the frames are weighted by the
+    LED spectrum x filter x sensor QE; `interface` picks the fast diffuse-transmission skin BSDF
+    or the exact dielectric one; Russian roulette is off, so `max_depth` bounds every path."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    #: Wavelengths rendered, nm, strictly increasing, each in [470, 1700].
+    bands_nm: Annotated[list[Annotated[float, interval(470, 1700, "nm")]], Field(min_length=1)] = [940.0]
+    spp: Annotated[int, interval(1, 1 << 20)] = 64
+    interface: Literal["fast", "exact"] = "fast"
+    #: Longest path in scattering events (design card: truncation loss < 0.2 % at >= 3000, g = 0.9).
+    max_depth: Annotated[int, interval(1, 1_000_000)] = 3000
+    seed: Annotated[int, interval(0, 2**63 - 1)] = 0
+
+    @field_validator("bands_nm")
+    @classmethod
+    def _increasing(cls, bands: list[float]) -> list[float]:
+        if any(b <= a for a, b in zip(bands, bands[1:])):
+            raise ValueError(f"must be strictly increasing, got {bands}")
+        return bands
