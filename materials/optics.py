@@ -16,7 +16,7 @@ from materials.refractive import refractive_index
 from materials.scattering import reduced_scattering_mm, whole_blood_scattering
 from materials.spectra import blood_mua_mm, lipid_mua_mm, melanosome_mua_mm, water_mua_mm
 from materials.tissue import Tissue
-from materials.wavelength import check_wavelength_nm
+from materials.checks import check_wavelength_nm
 
 
 class OpticalProperties(NamedTuple):

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from materials.tables import row, spectrum
-from materials.wavelength import check_wavelength_nm
+from materials.checks import check_wavelength_nm
 
 CAUCHY_MODELS = ("ding2006_epidermis_cauchy", "ding2006_dermis_cauchy", "matiatou2021_hypodermis")
 WATER_MIXING_MODEL = "jacques2013_eq3_water_mixing"

@@ -5,7 +5,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from materials.tables import spectrum
-from materials.wavelength import check_wavelength_nm
+from materials.checks import check_fraction, check_wavelength_nm
 
 #: Jacques 2013 recommends eq. (2) over 400–1300 nm; beyond that it is an extrapolation.
 POWER_LAW_FIT_RANGE_NM = (400.0, 1300.0)
@@ -30,9 +30,7 @@ def whole_blood_scattering(wavelength_nm: ArrayLike, saturation: float,
     saturation. g runs from 0.989 at 470 nm to 0.943 at 1700 nm.
     """
     wavelength = check_wavelength_nm(wavelength_nm, allow_extrapolation)
-    s = float(saturation)
-    if not 0.0 <= s <= 1.0:
-        raise ValueError(f"saturation must be in [0, 1], got {s:g}")
+    s = check_fraction("saturation", saturation)
     table = "blood_whole_bosschaart2014"
 
     def mixed(oxy: str, deoxy: str) -> np.ndarray:

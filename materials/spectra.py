@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from materials.tables import spectrum
-from materials.wavelength import check_wavelength_nm
+from materials.checks import check_fraction, check_wavelength_nm
 
 #: Water volume fraction of whole blood. Assumption (no table states it): ≈ 0.8 for Hct ≈ 45 %;
 #: Bosschaart's whole-blood μa is 0.75–0.84 × pure water at 1425–1475 nm, consistent with it.
@@ -35,34 +35,10 @@ _PRAHL = "hemoglobin_molar_extinction_prahl"
 _BOSSCHAART = "blood_whole_bosschaart2014"
 
 
-def _fraction(field: str, value: float) -> float:
-    value = float(value)
-    if not 0.0 <= value <= 1.0:
-        raise ValueError(f"{field} must be in [0, 1], got {value:g}")
-    return value
-
-
-def _interp(wavelength: np.ndarray, table: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
-    return np.interp(wavelength, table[0], table[1])
-
-
 def water_mua_mm(wavelength_nm: ArrayLike, allow_extrapolation: bool = False) -> np.ndarray:
     """Pure water μa (mm⁻¹), Segelstein 1981 (room temperature; no 37 °C table is available)."""
     wavelength = check_wavelength_nm(wavelength_nm, allow_extrapolation)
-    return _interp(wavelength, spectrum("water_segelstein1981", "mua_cm-1")) / 10.0
-
-
-def hemoglobin_mua_mm(wavelength_nm: ArrayLike, saturation: float,
-                      allow_extrapolation: bool = False) -> np.ndarray:
-    """Haemoglobin μa of blood at 150 g/L (mm⁻¹), Prahl 1998, water excluded; defined to 1000 nm."""
-    wavelength = check_wavelength_nm(wavelength_nm, allow_extrapolation)
-    if wavelength.max() > BLOOD_SPLICE_NM:
-        raise ValueError(f"wavelength_nm must be <= {BLOOD_SPLICE_NM:g} nm for Prahl's haemoglobin "
-                         f"table, got {wavelength.max():g}; use blood_mua_mm beyond")
-    s = _fraction("saturation", saturation)
-    oxy = _interp(wavelength, spectrum(_PRAHL, "mua_blood_HbO2_150gL_cm-1_derived"))
-    deoxy = _interp(wavelength, spectrum(_PRAHL, "mua_blood_Hb_150gL_cm-1_derived"))
-    return (s * oxy + (1.0 - s) * deoxy) / 10.0
+    return np.interp(wavelength, *spectrum("water_segelstein1981", "mua_cm-1")) / 10.0
 
 
 def _whole_blood(wavelength: np.ndarray, prahl_column: str, bosschaart_column: str) -> np.ndarray:
@@ -70,12 +46,14 @@ def _whole_blood(wavelength: np.ndarray, prahl_column: str, bosschaart_column: s
     prahl = spectrum(_PRAHL, prahl_column)
     water = spectrum("water_segelstein1981", "mua_cm-1")
     bosschaart = spectrum(_BOSSCHAART, bosschaart_column)
-    splice = np.array([BLOOD_SPLICE_NM, *np.ravel(wavelength)])
-    below = (_interp(splice, prahl) + BLOOD_WATER_FRACTION * _interp(splice, water)) / 10.0
-    scale = below[0] / _interp(splice[:1], bosschaart)[0]
+
+    def prahl_with_water(lam: np.ndarray | float) -> np.ndarray:
+        return (np.interp(lam, *prahl) + BLOOD_WATER_FRACTION * np.interp(lam, *water)) / 10.0
+
+    scale = prahl_with_water(BLOOD_SPLICE_NM) / np.interp(BLOOD_SPLICE_NM, *bosschaart)
     taper = np.clip(1.0 - (wavelength - BLOOD_SPLICE_NM) / BLOOD_SPLICE_TAPER_NM, 0.0, 1.0)
-    above = _interp(wavelength, bosschaart) * (1.0 + (scale - 1.0) * taper)
-    return np.where(wavelength <= BLOOD_SPLICE_NM, below[1:].reshape(wavelength.shape), above)
+    above = np.interp(wavelength, *bosschaart) * (1.0 + (scale - 1.0) * taper)
+    return np.where(wavelength <= BLOOD_SPLICE_NM, prahl_with_water(wavelength), above)
 
 
 def blood_mua_mm(wavelength_nm: ArrayLike, saturation: float,
@@ -88,7 +66,7 @@ def blood_mua_mm(wavelength_nm: ArrayLike, saturation: float,
     between the SO2 = 0 and SO2 > 98 % end members.
     """
     wavelength = check_wavelength_nm(wavelength_nm, allow_extrapolation)
-    s = _fraction("saturation", saturation)
+    s = check_fraction("saturation", saturation)
     oxy = _whole_blood(wavelength, "mua_blood_HbO2_150gL_cm-1_derived", "mua_oxy_SO2gt98_literature_mm-1")
     deoxy = _whole_blood(wavelength, "mua_blood_Hb_150gL_cm-1_derived", "mua_deoxy_SO2eq0_literature_mm-1")
     return s * oxy + (1.0 - s) * deoxy
@@ -146,7 +124,7 @@ def pheomelanosome_mua_mm(wavelength_nm: ArrayLike, allow_extrapolation: bool = 
 def melanosome_mua_mm(wavelength_nm: ArrayLike, pheomelanin_ratio: float = 0.0,
                       allow_extrapolation: bool = False) -> np.ndarray:
     """μa of a melanosome (mm⁻¹) whose melanin is a fraction `pheomelanin_ratio` pheomelanin."""
-    p = _fraction("pheomelanin_ratio", pheomelanin_ratio)
+    p = check_fraction("pheomelanin_ratio", pheomelanin_ratio)
     eu = eumelanosome_mua_mm(wavelength_nm, allow_extrapolation)
     pheo = pheomelanosome_mua_mm(wavelength_nm, allow_extrapolation) if p > 0.0 else 0.0
     return (1.0 - p) * eu + p * pheo

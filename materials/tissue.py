@@ -24,10 +24,16 @@ SCATTERING_MODELS = ("jacques2013", "bosschaart2014")
 
 @dataclass(frozen=True)
 class Tissue:
-    """One homogeneous tissue. Fractions are volume fractions in [0, 1]; μs′(500 nm) in mm⁻¹.
+    """One homogeneous tissue (validated on construction; vary it with `dataclasses.replace`).
 
-    `n` is a constant refractive index (float) or the id of a dispersion model in
-    `materials.refractive.MODELS`. `pheomelanin_ratio` is the pheomelanin share of the melanin.
+    - `blood_fraction` B: volume fraction of whole blood (150 g/L haemoglobin, its water included);
+      `saturation` S: its oxygen saturation.
+    - `water_fraction` W (water outside the blood), `fat_fraction` F, `melanin_fraction` M
+      (melanosomes): volume fractions; B + W + F + M <= 1.
+    - `musp500_mm` a′ (μs′ at 500 nm, mm⁻¹), `f_rayleigh`, `b_mie`: Jacques 2013 eq. (2);
+      `g`: anisotropy, so μs = μs′ / (1 − g).
+    - `n`: a constant refractive index (float) or a model id of `materials.refractive.MODELS`.
+    - `pheomelanin_ratio`: pheomelanin share of the melanin; `scattering_model`: see SCATTERING_MODELS.
     """
 
     name: str

@@ -1,4 +1,4 @@
-"""The wavelength range the optics library answers for, and the check every public function applies."""
+"""Input checks shared by the optics library: the wavelength range it answers for, and fractions."""
 from __future__ import annotations
 
 import numpy as np
@@ -16,7 +16,8 @@ def check_wavelength_nm(wavelength_nm: ArrayLike, allow_extrapolation: bool = Fa
     try:
         wavelength = np.asarray(wavelength_nm, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"wavelength_nm must be a number or an array of numbers (nm), got {wavelength_nm!r}") from None
+        raise ValueError("wavelength_nm must be a number or an array of numbers (nm), "
+                         f"got {wavelength_nm!r}") from None
     low, high = EXTRAPOLATION_RANGE_NM if allow_extrapolation else SUPPORTED_RANGE_NM
     if wavelength.size == 0:
         raise ValueError("wavelength_nm must hold at least one wavelength")
@@ -26,3 +27,14 @@ def check_wavelength_nm(wavelength_nm: ArrayLike, allow_extrapolation: bool = Fa
                                                 "widens it to 250-2000 nm)")
         raise ValueError(f"wavelength_nm must be within {low:g}-{high:g} nm{hint}, got {bad.flat[0]:g}")
     return wavelength
+
+
+def check_fraction(field: str, value: float) -> float:
+    """Return `value` as a float in [0, 1], or raise `ValueError` naming `field` and the range."""
+    try:
+        fraction = float(value)
+    except (TypeError, ValueError):
+        fraction = float("nan")
+    if not 0.0 <= fraction <= 1.0:
+        raise ValueError(f"{field} must be in [0, 1], got {value!r}")
+    return fraction
