@@ -63,7 +63,8 @@ class EmvaParameters(BaseModel):
 
     def check_exposure(self, exposure_s: float, gain: float) -> None:
         """Raise ValueError when exposure_s or gain lie outside the sensor's ranges."""
-        if not self.exposure_min_s <= exposure_s <= self.exposure_max_s:
+        slack = 1e-9  # relative, for exposures computed in floating point
+        if not self.exposure_min_s * (1 - slack) <= exposure_s <= self.exposure_max_s * (1 + slack):
             raise ValueError(
                 f"exposure_s must lie in [{self.exposure_min_s}, {self.exposure_max_s}] s (got {exposure_s})"
             )

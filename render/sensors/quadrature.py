@@ -54,13 +54,6 @@ def band_weights(
     return led_spectrum(lam) * response * width
 
 
-def total_response(led_spectrum: LedSpectrum, filter: Curve | None, qe: Curve | None) -> float:
-    """∫ s T QE λ/(hc) dλ (photons per joule) on a fine grid over the LED's support."""
-    lo, hi = led_spectrum.support_nm()
-    lam = np.arange(lo, hi + FINE_STEP_NM, FINE_STEP_NM)
-    return float(np.trapezoid(band_weights_integrand(lam, led_spectrum, filter, qe), lam))
-
-
 def band_weights_integrand(
     wavelength_nm: np.ndarray, led_spectrum: Curve, filter: Curve | None, qe: Curve | None
 ) -> np.ndarray:

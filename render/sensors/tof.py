@@ -78,6 +78,15 @@ def phasors_from_transient(
     return hist.sum(axis=-1), hist @ (factor * np.cos(k * centres)), hist @ (factor * np.sin(k * centres))
 
 
+def four_tap_means(
+    q_e: np.ndarray, p_re: np.ndarray, p_im: np.ndarray, demodulation_contrast: float
+) -> tuple[np.ndarray, ...]:
+    """Mean electrons of the taps θ_k = 0, π/2, π, 3π/2: Q/2 + (c_d/2)·Re[P e^{−iθ_k}] (clipped ≥ 0)."""
+    half = 0.5 * demodulation_contrast
+    means = (0.5 * q_e + half * p_re, 0.5 * q_e + half * p_im, 0.5 * q_e - half * p_re, 0.5 * q_e - half * p_im)
+    return tuple(np.maximum(m, 0.0) for m in means)
+
+
 class TofIllumination(BaseModel):
     """The camera's own modulated LEDs: spectrum, on-axis radiant intensity (W/sr), cos^m beam."""
 
@@ -135,6 +144,13 @@ class TofCamera(BaseModel):
                 f"modulation_frequency_mhz must be one of {list(self.allowed_modulation_mhz)} MHz "
                 f"(got {self.modulation_frequency_mhz})"
             )
+        registers = self.max_integration_register
+        shortest, longest = integration_time_s(0, registers), integration_time_s(registers, registers)
+        if shortest < self.emva.exposure_min_s * (1 - 1e-9) or longest > self.emva.exposure_max_s * (1 + 1e-9):
+            raise ValueError(
+                f"emva exposure_min_s..exposure_max_s must cover the integration times {shortest}..{longest} s "
+                f"of registers 0..max_integration_register"
+            )
         return self
 
     @property
@@ -148,6 +164,18 @@ class TofCamera(BaseModel):
     def integration_time_s(self, integration_register: int) -> float:
         """Integration time (s) for a register value (SR4000 law)."""
         return integration_time_s(integration_register, self.max_integration_register)
+
+    def _depth_sigma_mm(self, mean_tap_dn: np.ndarray, amplitude_dn: np.ndarray) -> np.ndarray:
+        """Shot + read + quantisation noise of the phase, from the measured taps, as depth (mm).
+
+        var(N0 − N2) = 2K·(mean tap − offset) + 2(K²σ_d² + σ_q²) DN²; σ_φ = √var / (2A).
+        """
+        gain = self.emva.system_gain_dn_per_e
+        signal = np.maximum(mean_tap_dn - self.emva.offset_dn, 0.0)
+        read_variance = (gain * self.emva.read_noise_e) ** 2 + QUANTISATION_VARIANCE_DN2
+        with np.errstate(divide="ignore"):
+            sigma_phase = np.sqrt(2.0 * gain * signal + 2.0 * read_variance) / (2.0 * amplitude_dn)
+        return SPEED_OF_LIGHT_MM_S * sigma_phase / (4.0 * math.pi * self.modulation_frequency_hz)
 
     def measure(
         self,
@@ -171,15 +199,10 @@ class TofCamera(BaseModel):
         kappa = weights * (self.optics.throughput_m2_sr() * t_int)
         falloff = falloff_map(self.camera, self.optics)
         scale = 1.0 if falloff is None else falloff
-        q_e = np.tensordot(kappa, dc_b, axes=1) * scale
-        p_re = np.tensordot(kappa, re_b, axes=1) * scale
-        p_im = np.tensordot(kappa, im_b, axes=1) * scale
-        half_cd = 0.5 * self.demodulation_contrast
-        means = (0.5 * q_e + half_cd * p_re, 0.5 * q_e + half_cd * p_im,
-                 0.5 * q_e - half_cd * p_re, 0.5 * q_e - half_cd * p_im)
+        q_e, p_re, p_im = (np.tensordot(kappa, a, axes=1) * scale for a in (dc_b, re_b, im_b))
         taps, saturated = [], np.zeros(shape, dtype=bool)
-        for mean in means:
-            tap, sat = digitise(np.maximum(mean, 0.0), self.emva, t_int, 1.0, rng)
+        for mean in four_tap_means(q_e, p_re, p_im, self.demodulation_contrast):
+            tap, sat = digitise(mean, self.emva, t_int, 1.0, rng)
             taps.append(tap)
             saturated |= sat
         taps_dn = np.stack(taps)
@@ -187,13 +210,9 @@ class TofCamera(BaseModel):
         i_dn, q_dn = y[0] - y[2], y[1] - y[3]
         distance = phasor_depth_mm(i_dn, q_dn, self.modulation_frequency_hz)
         amplitude = 0.5 * np.hypot(i_dn, q_dn)
-        gain = self.emva.system_gain_dn_per_e
-        offset = np.maximum(y.mean(axis=0) - self.emva.offset_dn, 0.0)
-        diff_variance = 2.0 * gain * offset + 2.0 * (gain * self.emva.read_noise_e) ** 2 + 2.0 * QUANTISATION_VARIANCE_DN2
-        with np.errstate(divide="ignore"):
-            sigma_phase = np.sqrt(diff_variance) / (2.0 * amplitude)
-        sigma = SPEED_OF_LIGHT_MM_S * sigma_phase / (4.0 * math.pi * self.modulation_frequency_hz)
-        confidence = np.where(saturated | (amplitude == 0), 0.0, 1.0 / (1.0 + (sigma / self.confidence_sigma_mm) ** 2))
+        sigma = self._depth_sigma_mm(y.mean(axis=0), amplitude)
+        invalid = saturated | (amplitude == 0)
+        confidence = np.where(invalid, 0.0, 1.0 / (1.0 + (sigma / self.confidence_sigma_mm) ** 2))
         d_max = self.unambiguous_range_mm
         return TofFrame(
             distance_mm=distance,
