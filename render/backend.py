@@ -39,23 +39,22 @@ def has_cuda() -> bool:
         return False
 
 
-def variant_name(polarized: bool = False, device: str = "auto") -> str:
-    """The Mitsuba variant for a rig: `llvm_ad_mono[_polarized]` or `cuda_ad_mono[_polarized]`.
+def variant_name(device: str | None = None) -> str:
+    """The Mitsuba variant: `cuda_ad_mono` on a GPU, else `llvm_ad_mono`.
 
-    device: "cpu", "cuda" or "auto" (CUDA when a GPU is present).
+    device: "cpu", "cuda" or "auto" (CUDA when a GPU is present); default: the environment variable
+    `VEINBENCH_DEVICE`, else "auto". Polarisation is handled by the renderer's own Mueller algebra
+    on the few polarised path segments (see NOTES.md), so the mono variants serve every rig.
     """
+    device = device or os.environ.get("VEINBENCH_DEVICE", "auto")
     if device not in ("auto", "cpu", "cuda"):
-        raise ValueError(f"device must be one of auto, cpu, cuda (got {device!r})")
-    backend = "cuda" if device == "cuda" or (device == "auto" and has_cuda()) else "llvm"
-    return f"{backend}_ad_mono" + ("_polarized" if polarized else "")
+        raise ValueError(f"VEINBENCH_DEVICE: must be one of auto, cpu, cuda (got {device!r})")
+    cuda = device == "cuda" or (device == "auto" and has_cuda())
+    return "cuda_ad_mono" if cuda else "llvm_ad_mono"
 
 
-def use_variant(polarized: bool = False, device: str = "auto") -> str:
-    """Activate and return the variant (see `variant_name`)."""
-    name = variant_name(polarized, device)
-    if mi.variant() != name:
-        mi.set_variant(name)
-    return name
+#: The variant every veinbench kernel uses, chosen once per process (types depend on it).
+VARIANT = variant_name()
+mi.set_variant(VARIANT)
 
-
-__all__ = ["dr", "mi", "has_cuda", "variant_name", "use_variant"]
+__all__ = ["dr", "mi", "has_cuda", "variant_name", "VARIANT"]
