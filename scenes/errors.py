@@ -14,7 +14,7 @@ from pydantic import BaseModel, ValidationError
 __all__ = ["SceneError", "describe"]
 
 # A model-level check names its field first ("cx: must be ..."); it is joined to the path with a dot.
-_NAMED_FIELD = re.compile(r"^[A-Za-z_][\w]*(\[\d+\])*: ")
+_NAMED_FIELD = re.compile(r"^[A-Za-z_]\w*(\[\d+\])*(\.[A-Za-z_]\w*(\[\d+\])*)*: ")
 
 
 class SceneError(ValueError):

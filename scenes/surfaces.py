@@ -44,7 +44,7 @@ class CylinderSurface:
     """A cylinder of radius `radius_mm` along y, axis through (x = 0, z = -radius_mm).
 
     Depth is radial: radius - distance from the axis. Surface points exist for |x| <= radius
-    (the upper half); beyond, point_and_normal returns NaN.
+    (the upper half); beyond, point_and_normal returns all-NaN points and normals.
     """
 
     radius_mm: float
@@ -61,6 +61,8 @@ class CylinderSurface:
             h = np.sqrt(self.radius_mm**2 - x**2)
         points = np.stack([x, y, h - self.radius_mm], axis=-1)
         normals = np.stack([x, np.zeros_like(x), h], axis=-1) / self.radius_mm
+        off = np.isnan(h)
+        points[off], normals[off] = np.nan, np.nan
         return points, normals
 
     def depth(self, points: np.ndarray) -> np.ndarray:

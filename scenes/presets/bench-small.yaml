@@ -2,24 +2,25 @@
 # veins of different depth and diameter, one 160 x 128 px NIR camera and two 940 nm LED arrays.
 # Everything here is a design choice for a fast, well-posed benchmark, not a measured subject.
 name: bench-small
-description: 40 x 40 mm forearm patch, three veins (depth 2-4 mm, diameter 1-3 mm), one NIR camera, 940 nm LEDs.
+description: 40 x 40 mm forearm patch, three veins (depth 1.9-3.6 mm, diameter 1-2.5 mm), one NIR camera, 940 nm LEDs.
 site:
   kind: planar
   region: forearm_anterior
   size_mm: [40.0, 40.0]
 demographics:
   fitzpatrick: 3
-  bmi: 25.0          # subcutaneous fat from BMI (materials model): 5.0 mm, below 1.27 mm of skin
+  bmi: 25.0          # subcutaneous fat from BMI (materials model): 5.0 mm, below 1.27 mm of skin;
+                     # the veins stay inside the fat for BMI >= 22 (fat >= 3.6 mm)
 veins:
   - name: shallow
-    points: [[-8.0, -20.0, 2.0], [-8.0, 20.0, 2.0]]
+    points: [[-8.0, -20.0, 1.9], [-8.0, 20.0, 1.9]]
     radius_mm: 0.5
   - name: medium
-    points: [[0.0, -20.0, 3.0], [4.0, 20.0, 3.0]]
-    radius_mm: 1.0
+    points: [[0.0, -20.0, 2.6], [4.0, 20.0, 2.6]]
+    radius_mm: 0.9
   - name: deep
-    points: [[9.0, -20.0, 4.0], [11.0, 0.0, 4.2], [9.0, 20.0, 4.0]]
-    radius_mm: 1.5
+    points: [[9.0, -20.0, 3.4], [11.0, 0.0, 3.6], [9.0, 20.0, 3.4]]
+    radius_mm: 1.25
     spline: true
 cameras:
   - name: nir
