@@ -89,13 +89,15 @@ def digitise(
 ) -> tuple[np.ndarray, np.ndarray]:
     """One noisy frame (uint16 DN) from mean photo-electrons per pixel (EMVA 1288 model above),
     and the mask of saturated pixels (full well reached or ADC at its maximum)."""
+    if not isinstance(rng, np.random.Generator):
+        raise ValueError("rng must be a numpy.random.Generator, e.g. numpy.random.default_rng(seed)")
     emva.check_exposure(exposure_s, gain)
     mean = np.asarray(electrons_mean, dtype=np.float64)
     if not np.all(np.isfinite(mean)) or np.any(mean < 0):
         raise ValueError("electrons_mean must be finite and >= 0 e-")
     prnu, dsnu = fixed_patterns(emva, mean.shape)
     expected = mean * prnu + emva.dark_current_at() * exposure_s
-    collected = rng.poisson(expected).astype(np.float64)
+    collected = rng.poisson(np.minimum(expected, 4.0 * emva.full_well_e)).astype(np.float64)  # ≫ full well: saturated
     full = collected >= emva.full_well_e
     electrons = np.minimum(collected, emva.full_well_e)
     electrons += dsnu + emva.read_noise_e * rng.standard_normal(mean.shape)

@@ -25,16 +25,14 @@ class Frame:
     metadata: dict[str, Any] = field(default_factory=dict)
 
 
-def as_band_stack(radiance_bands: np.ndarray | list[np.ndarray], n_bands: int) -> np.ndarray:
-    """Radiance as a (bands, H, W) float64 array; a single H×W image is accepted for one band."""
-    radiance = np.asarray(radiance_bands, dtype=np.float64)
-    if radiance.ndim == 2 and n_bands == 1:
-        radiance = radiance[None]
-    if radiance.ndim != 3 or radiance.shape[0] != n_bands:
-        raise ValueError(
-            f"radiance_bands must have shape (bands, height, width) with {n_bands} bands (got {radiance.shape})"
-        )
-    return radiance
+def as_band_stack(images: np.ndarray | list[np.ndarray], n_bands: int, name: str = "radiance_bands") -> np.ndarray:
+    """Per-band images as a (bands, H, W) float64 array; a single H×W image is accepted for one band."""
+    stack = np.asarray(images, dtype=np.float64)
+    if stack.ndim == 2 and n_bands == 1:
+        stack = stack[None]
+    if stack.ndim != 3 or stack.shape[0] != n_bands:
+        raise ValueError(f"{name} must have shape (bands, height, width) with {n_bands} bands (got {stack.shape})")
+    return stack
 
 
 def falloff_map(camera: CameraModel, optics: Optics) -> np.ndarray | None:

@@ -189,7 +189,7 @@ class TofCamera(BaseModel):
         """One frame from per-band phasor sums (B×H×W, or H×W for one band) at bands λ_b (nm)."""
         t_int = self.integration_time_s(integration_register)
         bands = np.atleast_1d(np.asarray(bands_nm, dtype=float))
-        dc_b, re_b, im_b = (as_band_stack(a, bands.size) for a in (dc, re, im))
+        dc_b, re_b, im_b = (as_band_stack(a, bands.size, n) for a, n in ((dc, "dc"), (re, "re"), (im, "im")))
         shape = (self.camera.height, self.camera.width)
         if dc_b.shape[1:] != shape or re_b.shape != dc_b.shape or im_b.shape != dc_b.shape:
             raise ValueError(f"dc, re and im must each be {shape[0]}x{shape[1]} px per band")

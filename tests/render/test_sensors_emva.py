@@ -111,6 +111,11 @@ def test_expose_rejects_bad_input(goldeye, kwargs, field):
                        np.random.default_rng(0))
 
 
+def test_expose_requires_an_explicit_generator(goldeye):
+    with pytest.raises(ValueError, match="rng"):
+        goldeye.expose(flat(goldeye, 0.01), [940.0], LED, 1e-3, 1.0, 42)
+
+
 def test_emva_parameters_validate_fields(goldeye):
     base = goldeye.emva.model_dump()
     for update, field in (({"offset_dn": 20000.0}, "offset_dn"), ({"read_noise_e": -1.0}, "read_noise_e"),
