@@ -53,7 +53,7 @@ def _tagged_member(annotation: Any, tag: Any) -> Any:
 
 
 def _walk(model: type[BaseModel], loc: tuple[Any, ...]) -> tuple[str, type[BaseModel] | None]:
-    """Printable path for a pydantic `loc`, and the last model class reached on the way."""
+    """Printable path for a pydantic `loc`, and the model class that holds its last key."""
     path, current, owner = "", model, None
     for key in loc:
         current = _strip(current)
@@ -78,8 +78,6 @@ def _walk(model: type[BaseModel], loc: tuple[Any, ...]) -> tuple[str, type[BaseM
             current = typing.get_args(current)[1]
         else:
             current = None
-    if _is_model(_strip(current)):
-        owner = _strip(current)
     return path, owner
 
 
@@ -101,11 +99,7 @@ def describe(err: ValidationError, model: type[BaseModel]) -> str:
     """One line listing every error of `err` (raised while validating `model`) with its field path."""
     parts = []
     for error in err.errors():
-        loc = tuple(error["loc"])
-        owner_loc = loc[:-1] if error["type"] in ("extra_forbidden", "missing") else loc
-        path, owner = _walk(model, owner_loc)
-        if owner_loc != loc:
-            path = _walk(model, loc)[0]
+        path, owner = _walk(model, tuple(error["loc"]))
         message = _message(error, owner)
         if not path:
             parts.append(message)

@@ -56,6 +56,12 @@ class SceneGeometry:
     layer_names: tuple[str, ...] = LAYER_NAMES
 
     @property
+    def layer_bottoms_mm(self) -> tuple[float, ...]:
+        """Depth (mm) of the lower boundary of each layer; inf for the deepest (on a forearm: down
+        to the axis)."""
+        return tuple(float(t) for t in self.layer_tops_mm[1:]) + (math.inf,)
+
+    @property
     def thicknesses_mm(self) -> dict[str, float]:
         """Thickness of each finite layer (all but the deepest), mm."""
         return {n: float(t) for n, t in zip(self.layer_names, np.diff(self.layer_tops_mm))}

@@ -36,6 +36,10 @@ FAT_SITE = {
 }
 
 
+#: Numeric `materials.Tissue` fields a layer's `tissue` mapping may override.
+_TISSUE_KEYS = {f.name for f in dataclasses.fields(materials.Tissue)} - {"name", "scattering_model"}
+
+
 @dataclasses.dataclass(frozen=True)
 class SceneTissues:
     """Resolved `materials.Tissue` of each layer (in `LAYER_NAMES` order) and of each vein."""
@@ -84,16 +88,7 @@ class Scene(BaseModel):
         _unique("veins", [v.name for v in self.veins])
         _unique("leds", [led.name for led in self.leds])
         _unique("cameras", [c.name for c in self.all_cameras()])
-        allowed = {f.name for f in dataclasses.fields(materials.Tissue)} - {"name", "scattering_model"}
-        for layer in LAYER_NAMES:
-            overrides_ = self.layers.spec(layer).tissue
-            unknown = sorted(set(overrides_) - allowed)
-            if unknown:
-                raise ValueError(f"layers.{layer}.tissue: unknown keys {unknown} (allowed: {sorted(allowed)})")
-            try:  # materials checks the composition values
-                dataclasses.replace(materials.tissue(layer), **overrides_)
-            except ValueError as err:
-                raise ValueError(f"layers.{layer}.tissue: {err}") from None
+        self.tissues()
         geometry = self.geometry()
         for i, led in enumerate(self.leds):
             self._check_outside(geometry, f"leds[{i}]", led.diode_positions_mm())
@@ -142,16 +137,23 @@ class Scene(BaseModel):
     def tissues(self) -> SceneTissues:
         """`materials.Tissue` per layer (epidermal melanin from the Fitzpatrick type, then the
         layer's `tissue` overrides) and per vein (venous blood at the vein's saturation)."""
-        layers = []
-        for name in LAYER_NAMES:
-            tissue = materials.tissue(name)
-            if name == "epidermis":
-                melanin = demographics.melanin_fraction(self.demographics.fitzpatrick)
-                tissue = dataclasses.replace(tissue, melanin_fraction=float(melanin))
-            layers.append(dataclasses.replace(tissue, **self.layers.spec(name).tissue))
         blood = materials.tissue("venous_blood")
         veins = tuple(dataclasses.replace(blood, saturation=v.saturation) for v in self.veins)
-        return SceneTissues(tuple(layers), veins)
+        return SceneTissues(tuple(self._layer_tissue(name) for name in LAYER_NAMES), veins)
+
+    def _layer_tissue(self, name: str) -> materials.Tissue:
+        tissue = materials.tissue(name)
+        if name == "epidermis":
+            melanin = demographics.melanin_fraction(self.demographics.fitzpatrick)
+            tissue = dataclasses.replace(tissue, melanin_fraction=float(melanin))
+        changes = self.layers.spec(name).tissue
+        unknown = sorted(set(changes) - _TISSUE_KEYS)
+        if unknown:
+            raise ValueError(f"layers.{name}.tissue: unknown keys {unknown} (allowed: {sorted(_TISSUE_KEYS)})")
+        try:  # materials checks the values
+            return dataclasses.replace(tissue, **changes)
+        except ValueError as err:
+            raise ValueError(f"layers.{name}.tissue: {err}") from None
 
     def resolved(self) -> Scene:
         """The same scene with every layer thickness written out (independent of the BMI model)."""

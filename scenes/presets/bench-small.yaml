@@ -1,8 +1,8 @@
 # bench-small: the default leaderboard input. A small flat patch of volar forearm skin with three
-# veins of different depth and diameter, one 160 x 128 px NIR camera and two 940 nm LED arrays.
+# veins of different depth and diameter, one 160 x 128 px camera and two 940 nm LED arrays.
 # Everything here is a design choice for a fast, well-posed benchmark, not a measured subject.
 name: bench-small
-description: 40 x 40 mm forearm patch, three veins (depth 1.9-3.6 mm, diameter 1-2.5 mm), one NIR camera, 940 nm LEDs.
+description: 40 x 40 mm forearm patch, three veins (depth 1.9-3.6 mm, diameter 1-2.5 mm), one SWIR camera ROI, 940 nm LEDs.
 site:
   kind: planar
   region: forearm_anterior
@@ -23,15 +23,17 @@ veins:
     radius_mm: 1.25
     spline: true
 cameras:
-  - name: nir
-    kind: nir
+  # A GoldEye P-032 (the first paper's SWIR camera) read out as a 160 x 128 ROI (a valid ROI:
+  # width a multiple of 16, height of 4; research/sensors.md section 1).
+  - name: swir
+    kind: swir
     width_px: 160
     height_px: 128
-    fx: 600.0          # field of view 32 x 25.6 mm at 120 mm, inside the patch
+    fx: 600.0          # a 15 mm lens on 25 um pixels: field of view 32 x 25.6 mm at 120 mm, inside the patch
     fy: 600.0
     cx: 80.0
     cy: 64.0
-    sensor: firefly_mv
+    sensor: goldeye_p032
     exposure_s: 0.01
     position_mm: [0.0, 0.0, 120.0]
     look_at_mm: [0.0, 0.0, 0.0]

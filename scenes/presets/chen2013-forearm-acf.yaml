@@ -34,21 +34,22 @@ veins:
     spline: true
     junction_with: [cephalic, basilic]
 stereo_pairs:
+  # Pose, lens and sensor numbers follow the render/sensors/firefly_mv_stereo.yaml assumptions.
   - name: stereo
-    baseline_mm: 60.0      # assumption: not given
-    convergence_deg: 0.0   # assumption: parallel axes (the images are rectified before matching)
-    center_mm: [0.0, 0.0, 300.0]     # assumption: 300 mm above the top of the arm
+    baseline_mm: 70.0      # assumption: not given
+    convergence_deg: 16.0  # assumption: the optical axes cross at 35 / tan(8 deg) = 249 mm, on the skin
+    center_mm: [0.0, 0.0, 249.0]     # assumption: 249 mm above the top of the arm
     look_at_mm: [0.0, 0.0, 0.0]
     up: [0.0, 1.0, 0.0]    # baseline across the arm (x), image rows along the arm
     camera:
       kind: nir
       width_px: 752        # Firefly MV / MT9V022 active array 752 x 480, 6 um pixels (research/sensors.md)
       height_px: 480
-      fx: 600.0            # assumption: 3.6 mm wide-angle lens (F2.8, focal length not given)
-      fy: 600.0
-      cx: 376.0
-      cy: 240.0
-      sensor: firefly_mv
+      fx: 666.667          # assumption: 4 mm wide-angle lens (F2.8 in the paper, focal length not given)
+      fy: 666.667
+      cx: 375.5
+      cy: 239.5
+      sensor: firefly_mv_stereo
       filter: {cwl_nm: 955.0, fwhm_nm: 210.0}   # 850-1060 nm bandpass (paper, Methods; Results say "940 nm")
       polarizer_deg: 90.0  # crossed with the LED polarisers (paper)
       exposure_s: 0.016    # assumption: one frame at 60 fps

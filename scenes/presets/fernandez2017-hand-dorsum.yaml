@@ -31,10 +31,10 @@ cameras:
     kind: swir
     width_px: 636          # GoldEye P-032: 636 x 508 (paper; research/sensors.md)
     height_px: 508
-    fx: 1000.0             # assumption: 25 mm lens on 25 um pixels (pitch not verified)
+    fx: 1000.0             # assumption: 25 mm lens on 25 um pixels, as render/sensors/goldeye_p032.yaml
     fy: 1000.0
-    cx: 318.0
-    cy: 254.0
+    cx: 317.5
+    cy: 253.5
     sensor: goldeye_p032
     exposure_s: 0.01       # assumption
     position_mm: [0.0, 0.0, 400.0]   # assumption: 400 mm above the table

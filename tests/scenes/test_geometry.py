@@ -19,6 +19,7 @@ def bench():
 
 def test_planar_layer_tops_and_indices(bench):
     assert np.allclose(bench.layer_tops_mm, BENCH_TOPS, atol=1e-12)
+    assert np.allclose(bench.layer_bottoms_mm, BENCH_TOPS[1:] + [np.inf], atol=1e-12)
     points = np.array([[0, 0, 1.0], [3, 4, -0.05], [0, 0, -1.0], [5, 5, -3.0], [0, 0, -7.0], [0, 0, -0.0749]])
     assert bench.layer_index(points).tolist() == [-1, 0, 1, 2, 3, 1]  # a boundary point joins the deeper layer
     assert np.allclose(bench.depth_below_surface(points), [-1.0, 0.05, 1.0, 3.0, 7.0, 0.0749])

@@ -90,3 +90,10 @@ def test_the_median_cubital_junction_is_needed():
 def test_unknown_preset_lists_the_available_ones():
     with pytest.raises(ValueError, match="unknown preset 'nope'.*bench-small"):
         load_scene("nope")
+
+
+@pytest.mark.parametrize("name", available_presets())
+def test_every_camera_names_a_shipped_sensor_file(name):
+    from render.sensors import available_sensors  # parameter files in render/sensors/
+
+    assert {c.sensor for c in load_scene(name).all_cameras()} <= set(available_sensors())

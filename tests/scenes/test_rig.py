@@ -48,19 +48,29 @@ def test_tof_distortion_follows_the_published_model():
     assert expected[0] == pytest.approx(88.0 + 26.292 * 0.98978, abs=1e-3)  # barrel: pulled towards the centre
 
 
-def test_stereo_pair_disparity_is_focal_times_baseline_over_depth():
-    left, right = load_scene("chen2013-forearm-acf").stereo_pairs[0].cameras()
-    assert np.allclose(left.position_mm, [-30.0, 0.0, 300.0]) and np.allclose(right.position_mm, [30.0, 0.0, 300.0])
+def _pair(**changes):
+    pair = load_scene("chen2013-forearm-acf").stereo_pairs[0]
+    return StereoPair.model_validate({**pair.model_dump(), **changes})
+
+
+def test_parallel_stereo_disparity_is_focal_times_baseline_over_depth():
+    left, right = _pair(convergence_deg=0.0).cameras()
+    assert np.allclose(left.position_mm, [-35.0, 0.0, 249.0]) and np.allclose(right.position_mm, [35.0, 0.0, 249.0])
     point = [[0.0, 10.0, 0.0]]
     (ul, vl), (ur, vr) = _project(left, point)[0], _project(right, point)[0]
-    assert ul - ur == pytest.approx(600.0 * 60.0 / 300.0) and vl == pytest.approx(vr)
+    assert ul - ur == pytest.approx(666.667 * 70.0 / 249.0) and vl == pytest.approx(vr)
 
 
 def test_stereo_convergence_turns_both_axes_onto_the_look_at_point():
-    pair = load_scene("chen2013-forearm-acf").stereo_pairs[0]
-    toed = StereoPair.model_validate({**pair.model_dump(), "convergence_deg": math.degrees(2 * math.atan(0.1))})
-    for camera in toed.cameras():
-        assert np.allclose(_project(camera, [[0.0, 0.0, 0.0]]), [[376.0, 240.0]], atol=1e-6)
+    for camera in _pair(convergence_deg=math.degrees(2 * math.atan(35.0 / 249.0))).cameras():
+        assert np.allclose(_project(camera, [[0.0, 0.0, 0.0]]), [[375.5, 239.5]], atol=1e-6)
+    # the preset's 16 deg: the axes cross 35 / tan(8 deg) = 249.04 mm from the baseline, 0.04 mm under z = 0
+    left, right = _pair().cameras()
+    crossing = np.array([0.0, 0.0, 249.0 - 35.0 / math.tan(math.radians(8.0))])
+    for camera in (left, right):
+        rotation, translation = camera.extrinsics()
+        x, y, _ = rotation @ crossing + translation
+        assert abs(x) < 1e-9 and abs(y) < 1e-9
 
 
 def _array(**fields):
