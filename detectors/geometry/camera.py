@@ -53,6 +53,15 @@ class CameraCalibration:
         """The same intrinsics with other distortion coefficients (e.g. zeros for an ideal lens)."""
         return CameraCalibration(self.camera_matrix, dist_coeffs, self.image_size)
 
+    @classmethod
+    def from_camera_model(cls, model: Any) -> "CameraCalibration":
+        """From the renderer's ``render.sensors.CameraModel`` (fields width, height, fx, fy, cx, cy, k1..k3)."""
+        return cls(
+            [[model.fx, 0.0, model.cx], [0.0, model.fy, model.cy], [0.0, 0.0, 1.0]],
+            (model.k1, model.k2, model.p1, model.p2, model.k3),
+            (model.width, model.height),
+        )
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
         return {
@@ -71,14 +80,12 @@ class CameraCalibration:
 
 
 def sr4000_calibration() -> CameraCalibration:
-    """Published calibration of one MESA SR4000 TOF camera (176×144 px, 0.004 px reprojection error).
+    """The SR4000 TOF camera's calibration from the renderer's sensor file (``render/sensors/sr4000.yaml``).
 
-    fx = fy = 262.92 px, (cx, cy) = (88.00, 69.00) px, k1 = −0.8259, k2 = 0.6561, p1 = 2.70e-6,
-    p2 = −3.26e-5, k3 = 0; from MRPT ``CSwissRanger3DCamera.cpp`` as collected in the project's
-    ``research/sensors.md`` (section 2, source [R1]).
+    Published values for one SR4000 (176×144 px, 0.004 px reprojection error): fx = fy = 262.92 px,
+    (cx, cy) = (88.00, 69.00) px, k1 = −0.8259, k2 = 0.6561, p1 = 2.70e-6, p2 = −3.26e-5, k3 = 0
+    (MRPT ``CSwissRanger3DCamera.cpp``, via the project's ``research/sensors.md``, section 2).
     """
-    return CameraCalibration(
-        [[262.92, 0.0, 88.00], [0.0, 262.92, 69.00], [0.0, 0.0, 1.0]],
-        (-0.8259, 0.6561, 2.70e-6, -3.26e-5, 0.0),
-        (176, 144),
-    )
+    from render.sensors import load_sensor
+
+    return CameraCalibration.from_camera_model(load_sensor("sr4000").camera)

@@ -6,6 +6,7 @@ GPU (50 disparities, 20 Hz); OpenCV's semi-global block matching stands in for i
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import cv2
 import numpy as np
@@ -37,6 +38,16 @@ class StereoRig:
     @property
     def baseline_mm(self) -> float:
         return float(np.linalg.norm(self.translation_mm))
+
+    @classmethod
+    def from_stereo_pair(cls, pair: Any) -> "StereoRig":
+        """From the renderer's ``render.sensors.StereoPair`` (sensors with a ``camera`` model, ``relative_pose()``)."""
+        rotation, translation = pair.relative_pose()
+        return cls(
+            CameraCalibration.from_camera_model(pair.left.camera),
+            CameraCalibration.from_camera_model(pair.right.camera),
+            rotation, translation,
+        )
 
 
 @dataclass(frozen=True, eq=False)
