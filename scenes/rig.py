@@ -1,7 +1,8 @@
 """Scene models for the imaging rig: LED arrays, bandpass filters, polarisers, cameras, stereo pairs.
 
 Positions are world mm. Cameras follow OpenCV: x right, y down, z forward, and the extrinsics map
-world to camera, X_cam = R X_world + t. Polariser angles are the transmission axis in degrees.
+world to camera, X_cam = R X_world + t. A polariser angle (deg, [0, 180)) is its transmission axis
+turned about the beam from the world x axis projected across the beam (as render/lights.py reads it).
 """
 from __future__ import annotations
 
