@@ -13,6 +13,8 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from .rig import LedArray
+
 __all__ = [
     "set_path",
     "set_band",
@@ -77,11 +79,7 @@ def set_led_power(data: dict[str, Any], radiant_intensity_mW_sr: float) -> None:
 
 
 def _diodes(led: dict[str, Any]) -> np.ndarray:
-    if led.get("positions_mm") is not None:
-        return np.asarray(led["positions_mm"], float)
-    line = led["line"]
-    t = np.linspace(0.0, 1.0, line["count"])[:, None] if line["count"] > 1 else np.zeros((1, 1))
-    return np.asarray(line["start_mm"]) + t * (np.subtract(line["end_mm"], line["start_mm"]))
+    return LedArray.model_validate(led).diode_positions_mm()
 
 
 def _pivot(index: int, led: dict[str, Any], centre: np.ndarray) -> np.ndarray:
