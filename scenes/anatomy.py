@@ -123,7 +123,9 @@ class Vein(_Model):
     #: Oxygen saturation of the blood, 0..1.
     saturation: Annotated[float, interval(0, 1)] = VENOUS_SATURATION
     spline: bool = False
-    step_mm: Annotated[float, interval(0, 10, "mm", lo_open=True)] = 0.5
+    #: Longest sample spacing along the centreline: each sample is one capsule for the renderer.
+    #: 2 mm keeps a chord within 2^2 / (8 R) = 0.014 mm of a 35 mm-radius arc.
+    step_mm: Annotated[float, interval(0, 50, "mm", lo_open=True)] = 2.0
     #: Names of veins this one may touch or overlap (a junction, e.g. the median cubital vein).
     junction_with: list[Name] = []
 

@@ -24,10 +24,12 @@ veins:
     points: [[28.0, -120.0, 3.5], [24.0, 0.0, 3.5], [20.0, 120.0, 4.0]]
     radius_mm: 1.45
     spline: true
+    step_mm: 5.0           # 5 mm capsules: within 0.01 mm of the spline sampled every 0.25 mm
   - name: basilic
     points: [[-22.0, -120.0, 3.5], [-24.0, 0.0, 3.8], [-20.0, 120.0, 4.5]]
     radius_mm: 1.1
     spline: true
+    step_mm: 5.0
   - name: median_cubital
     points: [[21.5, 55.0, 4.0], [0.0, 75.0, 4.81], [-21.5, 95.0, 4.3]]
     radius_mm: 1.5

@@ -20,11 +20,14 @@ veins:
     points: [[24.0, -100.0, 3.0], [22.0, 0.0, 3.0], [20.0, 100.0, 3.0]]
     radius_mm: 1.45
     spline: true
+    step_mm: 5.0           # 5 mm capsules: within 0.01 mm of the spline sampled every 0.25 mm
   - name: median_antebrachial
     points: [[2.0, -100.0, 3.0], [-2.0, 0.0, 3.0], [0.0, 100.0, 3.0]]
     radius_mm: 1.0
     spline: true
+    step_mm: 5.0
   - name: basilic
     points: [[-22.0, -100.0, 3.0], [-24.0, 0.0, 3.0], [-20.0, 100.0, 3.0]]
     radius_mm: 1.1
     spline: true
+    step_mm: 5.0

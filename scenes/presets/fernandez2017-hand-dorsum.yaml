@@ -18,14 +18,17 @@ veins:
     points: [[-18.0, 45.0, 3.2], [-14.0, 0.0, 3.4], [-8.0, -45.0, 3.6]]
     radius_mm: 0.9
     spline: true
+    step_mm: 5.0           # 5 mm capsules: within 0.01 mm of the spline sampled every 0.25 mm
   - name: dorsal_metacarpal_3
     points: [[0.0, 45.0, 3.3], [1.0, 0.0, 3.5], [2.0, -45.0, 3.7]]
     radius_mm: 1.0
     spline: true
+    step_mm: 5.0
   - name: dorsal_metacarpal_4
     points: [[18.0, 45.0, 3.2], [14.0, 0.0, 3.4], [10.0, -45.0, 3.6]]
     radius_mm: 0.9
     spline: true
+    step_mm: 5.0
 cameras:
   - name: swir
     kind: swir

@@ -19,11 +19,14 @@ veins:
     points: [[14.0, -40.0, 2.5], [13.0, 0.0, 2.5], [12.0, 40.0, 2.6]]
     radius_mm: 1.0
     spline: true
+    step_mm: 5.0           # 5 mm capsules: within 0.01 mm of the spline sampled every 0.25 mm
   - name: median_antebrachial
     points: [[1.0, -40.0, 2.2], [-1.0, 0.0, 2.2], [0.0, 40.0, 2.3]]
     radius_mm: 0.8
     spline: true
+    step_mm: 5.0
   - name: basilic
     points: [[-14.0, -40.0, 2.5], [-13.0, 0.0, 2.5], [-12.0, 40.0, 2.6]]
     radius_mm: 0.9
     spline: true
+    step_mm: 5.0

@@ -45,7 +45,7 @@ def test_planar_vein_distances(bench):
 def test_spline_is_smooth_and_sampled_at_the_step(bench):
     deep = bench.veins[2].points_mm
     steps = np.linalg.norm(np.diff(deep, axis=0), axis=1)
-    assert steps.max() <= 0.5 + 1e-9
+    assert steps.max() <= 2.0 + 1e-9 and len(deep) >= 21
     assert any(np.allclose(p, [11.0, 0.0, -3.6]) for p in deep)
     assert deep[:, 0].max() == pytest.approx(11.0, abs=0.05)  # natural spline peaks at the middle knot
 
@@ -59,7 +59,7 @@ def test_forearm_surface_depth_and_vein_placement(forearm_data):
     # depth 5 along the normal: (24, y, -8) - 5 (0.6, 0, 0.8) = (21, y, -12), 35 mm from the axis
     tube = geometry.veins[0]
     assert np.allclose(tube.points_mm[:, [0, 2]], [[21.0, -12.0]]) and tube.layer == "subcutaneous_fat"
-    assert np.allclose(np.diff(tube.points_mm[:, 1]).max(), 0.5)
+    assert np.allclose(np.diff(tube.points_mm[:, 1]).max(), 2.0)
     assert np.allclose(geometry.layer_tops_mm, [0.0, 0.1, 1.3, 11.3])
     points = np.array([[0.0, 0.0, -10.0], [30.0, 0.0, -40.0], [0.0, 0.0, 1.0], [21.0, 0.0, -11.0], [0.0, 0.0, -39.0]])
     assert np.allclose(geometry.depth_below_surface(points), [10.0, 10.0, -1.0, 40.0 - np.hypot(21.0, 29.0), 39.0])
@@ -74,13 +74,14 @@ def test_cylinder_depth_range_of_a_chord_is_exact():
 
 
 def test_transverse_vein_on_a_forearm_is_checked_between_samples(forearm_data):
-    # a vein across the arm at depth 8 (32 mm from the axis), sampled 0.5 mm apart in x: each chord
-    # dips about 32 (0.5 / 40)^2 / 8 = 6e-4 mm deeper than its end samples
-    forearm_data["veins"] = [{"name": "v", "points": [[-20.0, 0.0, 8.0], [20.0, 0.0, 8.0]], "radius_mm": 3.3 - 1e-5}]
-    assert 8.0 + 3.3 - 1e-5 < 11.3  # the samples alone stay above the fat/muscle boundary at 11.3 mm
+    # a vein across the arm at depth 8 (32 mm from the axis): sampled every 2 mm in x, each chord dips
+    # about 32 (2 / 40)^2 / 8 = 0.01 mm deeper than its end samples; every 0.5 mm, 6e-4 mm
+    radius = 3.3 - 1e-3
+    assert 8.0 + radius < 11.3  # the samples alone stay above the fat/muscle boundary at 11.3 mm
+    forearm_data["veins"] = [{"name": "v", "points": [[-20.0, 0.0, 8.0], [20.0, 0.0, 8.0]], "radius_mm": radius}]
     with pytest.raises(ValueError, match="reaches the subcutaneous_fat/muscle boundary at depth 11.300 mm"):
         Scene.from_data(forearm_data)
-    forearm_data["veins"][0]["radius_mm"] = 3.29
+    forearm_data["veins"][0]["step_mm"] = 0.5
     assert Scene.from_data(forearm_data).geometry().veins[0].layer == "subcutaneous_fat"
 
 
