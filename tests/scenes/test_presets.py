@@ -97,3 +97,13 @@ def test_every_camera_names_a_shipped_sensor_file(name):
     from render.sensors import available_sensors  # parameter files in render/sensors/
 
     assert {c.sensor for c in load_scene(name).all_cameras()} <= set(available_sensors())
+
+
+@pytest.mark.parametrize("name", available_presets())
+def test_preset_capsules_follow_the_finely_sampled_centreline_within_10_um(name):
+    from scenes.segments import point_segment_distance
+
+    scene = load_scene(name)
+    fine = scene.with_overrides({f"veins[{i}].step_mm": 0.25 for i in range(len(scene.veins))}).geometry()
+    for coarse_tube, fine_tube in zip(scene.geometry().veins, fine.veins):
+        assert point_segment_distance(fine_tube.points_mm, *coarse_tube.segments).max() < 0.01
