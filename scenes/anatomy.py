@@ -7,10 +7,10 @@ from __future__ import annotations
 
 from typing import Annotated, Literal, Union
 
-from materials.demographics import BMI_RANGE
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from materials.demographics import BMI_RANGE, fitzpatrick_type
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator, model_validator
 
-from .fields import FitzpatrickType, Name, Vec2, Vec3, interval
+from .fields import Name, Vec2, Vec3, interval
 from .layer_defaults import Region
 
 __all__ = [
@@ -31,6 +31,12 @@ LAYER_NAMES = ("epidermis", "dermis", "subcutaneous_fat", "muscle")
 #: Default venous oxygen saturation, equal to `materials.tissue("venous_blood").saturation`
 #: (the mcxyz blood default; a peer-reviewed forearm venous SO2 is still a gap).
 VENOUS_SATURATION = 0.75
+
+
+#: Fitzpatrick skin type 1..6; Roman numerals 'I'..'VI' are read by materials and stored as int.
+FitzpatrickType = Annotated[
+    int, BeforeValidator(lambda v: fitzpatrick_type(v) if isinstance(v, str) else v), interval(1, 6)
+]
 
 
 class _Model(BaseModel):

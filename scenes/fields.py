@@ -8,9 +8,9 @@ from __future__ import annotations
 import math
 from typing import Annotated
 
-from pydantic import AfterValidator, BeforeValidator, PlainSerializer
+from pydantic import AfterValidator, PlainSerializer
 
-__all__ = ["interval", "Vec2", "Vec3", "Name", "FitzpatrickType"]
+__all__ = ["interval", "Vec2", "Vec3", "Name"]
 
 
 def interval(
@@ -51,16 +51,3 @@ def _check_name(value: str) -> str:
 
 #: An identifier for veins, LED arrays and cameras.
 Name = Annotated[str, AfterValidator(_check_name)]
-
-_ROMAN = {"I": 1, "II": 2, "III": 3, "IV": 4, "V": 5, "VI": 6}
-
-
-def _roman_to_int(value: object) -> object:
-    """Accept a Fitzpatrick type written as a Roman numeral ('I'..'VI'); pass anything else through."""
-    if isinstance(value, str) and value.strip().upper() in _ROMAN:
-        return _ROMAN[value.strip().upper()]
-    return value
-
-
-#: Fitzpatrick skin type 1..6 (Roman numerals 'I'..'VI' are accepted and stored as int).
-FitzpatrickType = Annotated[int, BeforeValidator(_roman_to_int), interval(1, 6)]

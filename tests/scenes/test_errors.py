@@ -79,6 +79,10 @@ CASES = {
     "camera kind": (_set(("cameras", 0, "kind"), "rgb"), r"cameras\[0\]\.kind: Input should be 'swir', 'nir' or 'tof'"),
     "BMI out of range": (_set(("demographics", "bmi"), 95), r"demographics\.bmi: must be in \[10, 80\] kg/m\^2, got 95"),
     "Fitzpatrick VII": (_set(("demographics", "fitzpatrick"), 7), r"demographics\.fitzpatrick: must be in \[1, 6\], got 7"),
+    "Fitzpatrick VII as a numeral": (
+        _set(("demographics", "fitzpatrick"), "VII"),
+        r"demographics\.fitzpatrick: fitzpatrick must be 1\.\.6 or 'I'\.\.'VI', got 'VII'",
+    ),
     "missing BMI": (lambda d: d["demographics"].pop("bmi"), r"demographics\.bmi: required field is missing"),
     "unknown site kind": (_set(("site", "kind"), "torus"), r"site: Input tag 'torus' found using 'kind'"),
     "patch key on a forearm": (
