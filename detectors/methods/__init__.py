@@ -1,0 +1,1 @@
+"""The built-in vein-extraction methods, one module per method (each exposes a tuple `METHODS`)."""
