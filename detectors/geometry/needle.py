@@ -104,8 +104,8 @@ def _hough(weights: np.ndarray, width_px: float) -> tuple[float, float]:
     fine = _vote(weights, fine_thetas, centroid, -6.0, 0.2, 61, mask=near)
     # Matched filter across the shaft (a box as wide as the needle) removes the plateau's ambiguity and
     # the lattice aliasing of pixel centres projected at near-rational slopes.
-    box = np.ones(max(int(round(width_px / 0.2)), 1)) / max(int(round(width_px / 0.2)), 1)
-    fine = ndimage.convolve1d(fine, box, axis=1, mode="constant")
+    taps = max(int(round(width_px / 0.2)), 1)
+    fine = ndimage.convolve1d(fine, np.full(taps, 1.0 / taps), axis=1, mode="constant")
     tj, rj = np.unravel_index(int(np.argmax(fine)), fine.shape)
     theta = float(fine_thetas[tj])
     rho = -6.0 + 0.2 * rj + centroid @ np.array([np.cos(theta), np.sin(theta)])

@@ -178,15 +178,16 @@ def render_pattern(
     points = origin + np.nan_to_num(t)[..., None] * directions
     x, y = points[..., 0] / pattern.pitch_mm, points[..., 1] / pattern.pitch_mm
     if pattern.kind == "chessboard":
-        inside = (x >= -1) & (x < pattern.columns) & (y >= -1) & (y < pattern.rows)
-        value = np.where((np.floor(x) + np.floor(y)) % 2 == 0, 0.05, 0.95)
-        on_board = (x >= -2) & (x < pattern.columns + 1) & (y >= -2) & (y < pattern.rows + 1)
+        # (columns + 1) × (rows + 1) squares around the inner corners, plus a one-square white margin.
+        squares = (x >= -1) & (x < pattern.columns) & (y >= -1) & (y < pattern.rows)
+        board = (x >= -2) & (x < pattern.columns + 1) & (y >= -2) & (y < pattern.rows + 1)
+        dark = squares & ((np.floor(x) + np.floor(y)) % 2 == 0)
     else:
-        nearest = np.hypot(x - np.clip(np.round(x), 0, pattern.columns - 1), y - np.clip(np.round(y), 0, pattern.rows - 1))
-        value = np.where(nearest < pattern.circle_radius_fraction, 0.05, 0.95)
-        inside = np.ones_like(x, dtype=bool)
-        on_board = (x >= -1) & (x < pattern.columns) & (y >= -1) & (y < pattern.rows)
-    sample = np.where(np.isfinite(t) & on_board, np.where(inside, value, 0.95), 0.5)
+        board = (x >= -1) & (x < pattern.columns) & (y >= -1) & (y < pattern.rows)
+        dx = x - np.clip(np.round(x), 0, pattern.columns - 1)
+        dy = y - np.clip(np.round(y), 0, pattern.rows - 1)
+        dark = np.hypot(dx, dy) < pattern.circle_radius_fraction
+    sample = np.where(np.isfinite(t) & board, np.where(dark, 0.05, 0.95), 0.5)
     return np.clip(np.round(_box_average(sample, supersample) * 255), 0, 255).astype(np.uint8)
 
 

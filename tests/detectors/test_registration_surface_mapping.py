@@ -9,7 +9,14 @@ of the TOF xyz image.
 import numpy as np
 import pytest
 
-from detectors.geometry import CameraCalibration, Rigid2D, ransac_rigid_2d, sr4000_calibration, swir_pixels_to_tof_points
+from detectors.geometry import (
+    CameraCalibration,
+    Rigid2D,
+    SwirToTofMapping,
+    ransac_rigid_2d,
+    sr4000_calibration,
+    swir_pixels_to_tof_points,
+)
 from detectors.geometry.distortion import distort_pixels, undistort_pixels
 from detectors.geometry.synthetic import CylinderScene, camera_rays, look_at
 
@@ -81,6 +88,30 @@ def _project(world, pose, camera):
     """Ideal (undistorted) pixels of world points."""
     points = _to_camera(world, pose)
     return points[:, :2] / points[:, 2:] * np.diag(camera.camera_matrix)[:2] + camera.camera_matrix[:2, 2]
+
+
+def test_precomputed_mapping_of_a_vein_mask(rig):
+    """The per-frame path: a SWIR vein mask → TOF-frame points via the lookup built once per rig."""
+    tof, swir, tof_pose, swir_pose, truth = rig
+    tof_world, _ = _surface_points_in_camera(tof, tof_pose)
+    tof_xyz = _to_camera(tof_world, tof_pose).astype(np.float32)
+    mapping = SwirToTofMapping(swir, tof, truth)
+    mask = np.zeros((508, 636), bool)
+    mask[200:215, 100:540] = True  # a vein 15 px wide running across the arm
+    points = mapping.vein_points(mask, tof_xyz)
+    swir_world, on_cylinder = _surface_points_in_camera(swir, swir_pose)
+    expected = _to_camera(swir_world[mask], tof_pose)
+    facing = on_cylinder[mask] & (np.abs(swir_world[mask][:, 0]) < 0.8 * 35.0)
+    error = np.linalg.norm(points - expected, axis=1)[facing]
+    assert facing.sum() > 2500 and np.median(error) < 0.1 and np.percentile(error, 99) < 0.5
+    rows, cols = np.nonzero(mask)
+    direct = swir_pixels_to_tof_points(np.column_stack([cols, rows]).astype(float), swir, tof, truth, tof_xyz)
+    np.testing.assert_allclose(points, direct, atol=1e-3)  # float32 lookup vs float64 mapping
+    swir_d = mapping.swir_d(tof_xyz)
+    assert swir_d.shape == (508, 636, 3)
+    np.testing.assert_allclose(swir_d[mask], points, atol=1e-6)
+    with pytest.raises(ValueError, match="vein_mask must have the SWIR image shape"):
+        mapping.vein_points(mask[:10], tof_xyz)
 
 
 def test_pixels_outside_the_tof_view_or_next_to_invalid_returns_are_nan(rig):
