@@ -138,13 +138,13 @@ def _discover_plugins(builtin: dict[str, Method]) -> tuple[dict[str, Method], di
     broken: dict[str, str] = {}
     for ep in entry_points(group=ENTRY_POINT_GROUP):
         try:
+            if ep.name in builtin or ep.name in found:
+                raise ValueError(f"the name '{ep.name}' is already taken")
             obj = ep.load()
             if not isinstance(obj, Method):
                 raise TypeError(f"'{ep.value}' is a {type(obj).__name__}, not a detectors.Method")
             if obj.name != ep.name:
                 raise ValueError(f"its Method is named '{obj.name}', not '{ep.name}'")
-            if ep.name in builtin or ep.name in found:
-                raise ValueError(f"the name '{ep.name}' is already taken")
         except Exception as err:  # a broken plugin must not break the others
             broken[ep.name] = f"plugin '{ep.name}' ({ep.value}) failed to load: {type(err).__name__}: {err}"
             warnings.warn(broken[ep.name], RuntimeWarning, stacklevel=3)
@@ -181,11 +181,11 @@ def plugin_errors() -> dict[str, str]:
 def method(name: str) -> Method:
     """The registered `Method` called `name` (ValueError if unknown or broken)."""
     reg = _registry()
+    if name in reg.methods:
+        return reg.methods[name]
     if name in reg.broken:
         raise ValueError(reg.broken[name])
-    if name not in reg.methods:
-        raise ValueError(f"method: unknown method '{name}'; available: {', '.join(sorted(reg.methods))}")
-    return reg.methods[name]
+    raise ValueError(f"method: unknown method '{name}'; available: {', '.join(sorted(reg.methods))}")
 
 
 def get(name: str, **params: Any) -> Detector:

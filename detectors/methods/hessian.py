@@ -40,22 +40,18 @@ def _kernels(sigma: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return g.astype(np.float32), g1[::-1].astype(np.float32).copy(), g2.astype(np.float32)
 
 
-#: Scales up to this many pixels are filtered at full resolution.
-EXACT_MAX_SIGMA_PX = 5.0
-
-
 def hessian(image: np.ndarray, sigma: float) -> Hessian:
     """sigma^2 times the Hessian of G_sigma * image (replicated borders).
 
-    Sampled Gaussian-derivative kernels on +-4 sigma (within 0.3 % of the continuous filters). Beyond
-    sigma = 5 px the filtering runs on a copy decimated by f = 2^floor(log2(sigma/3)) (>= 3 px per sigma
+    Sampled Gaussian-derivative kernels on +-4 sigma (within 0.3 % of the continuous filters). From
+    sigma = 8 px on the filtering runs on a copy decimated by f = 2^floor(log2(sigma/4)) (>= 4 px per sigma
     remain; the block average's variance (f^2 - 1)/12 is deducted) and the components are interpolated
-    back, within 4 % of the full-resolution filters' peak response and 3-5x faster.
+    back, within 2.5 % of the full-resolution filters' peak response and 3-5x faster.
     """
     if sigma <= 0:
         raise ValueError(f"sigma: must be > 0 pixels, got {sigma}")
     img = np.ascontiguousarray(image, dtype=np.float32)
-    factor = 1 if sigma <= EXACT_MAX_SIGMA_PX else 2 ** int(math.log2(sigma / 3))
+    factor = 2 ** max(0, math.floor(math.log2(sigma / 4)))
     src = img if factor == 1 else preprocess.decimate(img, factor)
     g, g1, g2 = _kernels(math.sqrt(sigma**2 - (factor**2 - 1) / 12) / factor if factor > 1 else float(sigma))
     scale = np.float32(sigma * sigma / (factor * factor))

@@ -34,8 +34,9 @@ def run(image: np.ndarray, roi: np.ndarray, params: WideLineParams) -> VeinMap:
     footprint = disk(params.radius_px)
     levels = to_uint8(image)
     count = np.empty(image.shape, np.uint16)
-    # scikit-image counts levels in [g - s1, g + s0] (measured; its docstring names them the other way)
-    pop_bilateral(levels, footprint, out=count, mask=roi, s0=params.threshold_levels, s1=255)
+    # scikit-image counts the levels v with g - s1 < v < g + s0 around the centre level g (measured: the
+    # bounds are exclusive and s0 is the upper one); s = 1 for v - g <= t is therefore s0 = t + 1.
+    pop_bilateral(levels, footprint, out=count, mask=roi, s0=params.threshold_levels + 1, s1=256)
     valid = cv2.filter2D(roi.astype(np.float32), -1, footprint.astype(np.float32), borderType=cv2.BORDER_CONSTANT)
     fraction = count / np.maximum(valid, 1.0)
     return VeinMap(mask=roi & (fraction <= params.g_fraction), score=(1.0 - fraction).astype(np.float32))

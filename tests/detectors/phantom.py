@@ -97,6 +97,7 @@ def render_phantom(
     psf_per_depth: float = 0.5,
     skin_reflectance: float = 0.6,
     illumination_falloff: float = 0.25,
+    illumination_tilt: float = 0.1,
     full_well_e: float = 20000.0,
     read_noise_e: float = 20.0,
     bits: int = 14,
@@ -109,7 +110,7 @@ def render_phantom(
 
     ys, xs = np.mgrid[0:height, 0:width].astype(np.float64)
     u, v = (xs - width / 2) / (width / 2), (ys - height / 2) / (height / 2)
-    illumination = (1.0 - illumination_falloff * (u**2 + v**2) / 2) * (1.0 + 0.1 * u)
+    illumination = (1.0 - illumination_falloff * (u**2 + v**2) / 2) * (1.0 + illumination_tilt * u)
 
     transmission = np.ones(shape)
     truth = np.zeros(shape, dtype=bool)
@@ -143,3 +144,10 @@ def training_pairs(n_images: int = 4, seed: int = 1000) -> list[tuple[np.ndarray
         frame = render_phantom(seed + i, depth_mm=(1.0, 3.0), radius_mm=(0.8, 1.6), full_well_e=10000.0)
         pairs.append((frame.image, frame.truth))
     return pairs
+
+
+def precision_recall(predicted: np.ndarray, truth: np.ndarray, region: np.ndarray) -> tuple[float, float]:
+    """Pixel precision and recall of `predicted` against `truth`, both counted inside `region`."""
+    p, t = predicted & region, truth & region
+    tp = float((p & t).sum())
+    return tp / max(float(p.sum()), 1.0), tp / max(float(t.sum()), 1.0)
