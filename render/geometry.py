@@ -17,6 +17,9 @@ import numpy as np
 
 from render.backend import dr, mi
 
+#: Consecutive capsules that share one bounding box (see `Geometry.__init__`).
+CAPSULES_PER_GROUP = 4
+
 
 @dataclass(frozen=True)
 class VeinTube:
@@ -58,10 +61,11 @@ class LayerStack:
             raise ValueError("LayerStack.bottoms_mm: only the last layer may be semi-infinite")
         if self.kind not in ("planar", "cylinder"):
             raise ValueError(f"LayerStack.kind: must be 'planar' or 'cylinder', got {self.kind!r}")
-        if self.kind == "cylinder" and not (0 < self.radius_mm < math.inf and b[-1] < self.radius_mm):
+        deepest = max([x for x in b if not math.isinf(x)], default=0.0)
+        if self.kind == "cylinder" and not (deepest < self.radius_mm < math.inf):
             raise ValueError(
                 f"LayerStack.radius_mm: a cylinder needs a finite radius larger than the stack depth "
-                f"{b[-1]} mm, got {self.radius_mm}")
+                f"{deepest} mm, got {self.radius_mm} (a last depth of inf reaches the axis)")
         for i, v in enumerate(self.veins):
             if not 0 <= v.layer < len(b):
                 raise ValueError(f"veins[{i}].layer: must be in [0, {len(b) - 1}], got {v.layer}")
@@ -102,20 +106,29 @@ class Geometry:
         self.stack = stack
         self._depths = [_scalar(0.0)] + [_scalar(x) for x in stack.bottoms_mm]
         self._radius = _scalar(stack.radius_mm if stack.kind == "cylinder" else 0.0)
-        self._capsules = []  # (vein index, a, axis unit, length, radius) per segment
+        # Capsules of each vein in groups of consecutive segments with a bounding box each: a
+        # group's exact tests run only when some lane's step reaches its box (Dr.Jit skips a
+        # branch for a packet of lanes that all fail it), so far-away veins cost a box test.
+        self._groups = []  # (vein, lo corner, hi corner, [capsule, ...]); capsule = (k, a, u, length, r)
+        self._capsules = []
         for v, tube in enumerate(stack.veins):
-            for a, b in zip(tube.points_mm[:-1], tube.points_mm[1:]):
-                axis = b - a
-                length = float(np.linalg.norm(axis))
-                if length == 0:
-                    continue
-                self._capsules.append((
-                    v,
-                    mi.Vector3f(*[_scalar(c) for c in a]),
-                    mi.Vector3f(*[_scalar(c) for c in axis / length]),
-                    _scalar(length),
-                    _scalar(tube.radius_mm),
-                ))
+            pts = tube.points_mm
+            r = tube.radius_mm
+            for g0 in range(0, len(pts) - 1, CAPSULES_PER_GROUP):
+                chunk = pts[g0:g0 + CAPSULES_PER_GROUP + 1]
+                members = []
+                for a, b in zip(chunk[:-1], chunk[1:]):
+                    axis = b - a
+                    length = float(np.linalg.norm(axis))
+                    if length == 0:
+                        continue
+                    cap = (len(self._capsules), v, mi.Vector3f(*[_scalar(c) for c in a]),
+                           mi.Vector3f(*[_scalar(c) for c in axis / length]), _scalar(length), _scalar(r))
+                    self._capsules.append(cap)
+                    members.append(cap)
+                lo = mi.Vector3f(*[_scalar(c) for c in chunk.min(axis=0) - r])
+                hi = mi.Vector3f(*[_scalar(c) for c in chunk.max(axis=0) + r])
+                self._groups.append((v, lo, hi, members))
         if stack.half_extent_mm is not None:
             self._half = [_scalar(stack.half_extent_mm[0]), _scalar(stack.half_extent_mm[1])]
 
@@ -211,40 +224,69 @@ class Geometry:
             t1 = dr.select(ok_s, dr.maximum(t1, -b + sq_s), t1)
         return t0, t1
 
-    def vein_entry(self, p, d, layer):
-        """(t, vein region) of the first vein of `layer` the ray enters (t = inf when none)."""
-        t_best = mi.Float(dr.inf)
-        region = mi.UInt32(0)
-        n_layers = self.stack.n_layers
-        for v, a, u, length, r in self._capsules:
-            t0, t1 = self._capsule_interval(p, d, a, u, length, r)
-            hit = (t0 <= t1) & (t0 > 0) & (t0 < t_best) & (layer == self.stack.veins[v].layer)
-            t_best = dr.select(hit, t0, t_best)
-            region = dr.select(hit, n_layers + v, region)
-        return t_best, region
+    def _group_intervals(self, p, d, members):
+        """Ray intervals inside each capsule of a group: ([t0...], [t1...])."""
+        pairs = [self._capsule_interval(p, d, *cap[2:]) for cap in members]
+        return [pair[0] for pair in pairs], [pair[1] for pair in pairs]
 
-    def vein_exit(self, p, d, vein):
-        """Distance along the ray to leave the vein `vein` (union of its capsules) from inside."""
-        intervals = []
-        for v, a, u, length, r in self._capsules:
-            t0, t1 = self._capsule_interval(p, d, a, u, length, r)
-            mine = vein == v
-            intervals.append((dr.select(mine, t0, 3.0e38), dr.select(mine, t1, -3.0e38)))
+    @staticmethod
+    def _empty_intervals(count):
+        return [mi.Float(3.0e38) for _ in range(count)], [mi.Float(-3.0e38) for _ in range(count)]
+
+    @dr.syntax
+    def vein_crossing(self, p, d, region, reach):
+        """Distance along (p, d) to enter a vein of the current layer (from a layer region) or to
+        leave the current vein (from a vein region), looking no farther than `reach` mm; inf when
+        there is no such crossing within reach. Returns (t, region beyond)."""
+        n_layers = self.stack.n_layers
+        in_vein = region >= n_layers
+        vein = dr.select(in_vein, region - n_layers, 0)
+        layer = dr.select(in_vein, 0, region)
+        reach = dr.minimum(reach, 1.0e30)
+        far = p + d * reach
+        seg_lo = dr.minimum(p, far)
+        seg_hi = dr.maximum(p, far)
+        big = 3.0e38
+        t0 = [mi.Float(big) for _ in self._capsules]
+        t1 = [mi.Float(-big) for _ in self._capsules]
+        for v, lo, hi, members in self._groups:
+            tube_layer = self.stack.veins[v].layer
+            relevant = dr.select(in_vein, vein == v, layer == tube_layer)
+            near = relevant & dr.all((seg_lo <= hi) & (seg_hi >= lo))
+            ks = [m[0] for m in members]
+            if near:
+                group0, group1 = self._group_intervals(p, d, members)
+            else:
+                group0, group1 = self._empty_intervals(len(members))
+            for idx, k in enumerate(ks):
+                t0[k] = group0[idx]
+                t1[k] = group1[idx]
+        t_enter = mi.Float(dr.inf)
+        region_enter = mi.UInt32(0)
         t_exit = mi.Float(dr.inf)
-        for i, (_, t1) in enumerate(intervals):
+        for k, v, *_ in self._capsules:
+            hit = (t0[k] <= t1[k]) & (t0[k] > 0) & (t0[k] < t_enter)
+            t_enter = dr.select(hit, t0[k], t_enter)
+            region_enter = dr.select(hit, n_layers + v, region_enter)
+            # leaving capsule k where no neighbouring capsule of the same vein still covers the ray
             covered = mi.Bool(False)
-            for j, (s0, s1) in enumerate(intervals):
-                if i != j:
-                    covered |= (s0 < t1) & (t1 < s1)
-            ok = (t1 > 0) & ~covered
-            t_exit = dr.select(ok, dr.minimum(t_exit, t1), t_exit)
-        return dr.select(dr.isinf(t_exit), 0.0, t_exit)
+            for j in (k - 1, k + 1):
+                if 0 <= j < len(self._capsules) and self._capsules[j][1] == v:
+                    covered |= (t0[j] < t1[k]) & (t1[k] < t1[j])
+            leave = (t1[k] > 0) & (t0[k] <= t1[k]) & ~covered
+            t_exit = dr.select(leave, dr.minimum(t_exit, t1[k]), t_exit)
+        vein_layer = mi.UInt32(0)
+        for v, tube in enumerate(self.stack.veins):
+            vein_layer = dr.select(vein == v, tube.layer, vein_layer)
+        t = dr.select(in_vein, t_exit, t_enter)
+        nxt = dr.select(in_vein, vein_layer, region_enter)
+        return t, nxt
 
     def vein_normal(self, q, vein):
         """Outward unit normal of vein `vein` at the surface point q (nearest capsule axis)."""
         best = mi.Float(dr.inf)
         normal = mi.Vector3f(0, 0, 1)
-        for v, a, u, length, r in self._capsules:
+        for _, v, a, u, length, r in self._capsules:
             w = q - a
             s = dr.clip(dr.dot(w, u), 0, length)
             radial = w - s * u
@@ -267,9 +309,10 @@ class Geometry:
         return t
 
     # -- the query the walk uses -------------------------------------------------------------
-    def next_boundary(self, p, d, region):
+    def next_boundary(self, p, d, region, reach):
         """Distance t to the next boundary along (p, d) from inside `region`, and the region that
-        lies beyond it (codes `air_top`, `air_bottom`, `lost` for leaving the tissue)."""
+        lies beyond it (codes `air_top`, `air_bottom`, `lost` for leaving the tissue). Boundaries
+        beyond `reach` mm (the sampled free path) may be missed: then t > reach."""
         s = self.stack
         n_layers = s.n_layers
         in_vein = region >= n_layers
@@ -277,23 +320,17 @@ class Geometry:
         t_up, t_dn = self.layer_boundaries(p, d, layer)
         up_region = dr.select(layer == 0, s.air_top, layer - 1)
         down_region = dr.select(layer == n_layers - 1, s.air_bottom, layer + 1)
-        t = dr.select(t_up < t_dn, t_up, t_dn)
+        t = dr.select(in_vein, dr.inf, dr.select(t_up < t_dn, t_up, t_dn))
         nxt = dr.select(t_up < t_dn, up_region, down_region)
-        if s.veins:
-            t_v, v_region = self.vein_entry(p, d, layer)
-            enter = t_v < t
-            t = dr.select(enter, t_v, t)
-            nxt = dr.select(enter, v_region, nxt)
-            t_x = self.vein_exit(p, d, region - n_layers)
-            vein_layer = mi.UInt32(0)
-            for v, tube in enumerate(s.veins):
-                vein_layer = dr.select(region == n_layers + v, tube.layer, vein_layer)
-            t = dr.select(in_vein, t_x, t)
-            nxt = dr.select(in_vein, vein_layer, nxt)
         t_l = self.lateral_exit(p, d)
         side = t_l < t
         t = dr.select(side, t_l, t)
         nxt = dr.select(side, s.lost, nxt)
+        if s.veins:
+            t_v, v_region = self.vein_crossing(p, d, region, dr.minimum(t, reach))
+            cross = t_v < t
+            t = dr.select(cross, t_v, t)
+            nxt = dr.select(cross, v_region, nxt)
         return t, nxt
 
     def boundary_normal(self, q, region, nxt):

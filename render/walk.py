@@ -70,8 +70,9 @@ class SurfaceExit(Protocol):
 
     def exit(self, p, d, normal, n_inside, w, path_mm, rng):
         """Return (score, extra_path_mm, w_reflected, d_reflected): the contribution scored now
-        (and the optical path it still travels outside, for time of flight), and the photon
-        reflected back inside (weight 0 ends it)."""
+        (and the optical path it still travels outside, for time of flight), and the reflected
+        share of the weight with its direction; the walk continues the path with probability
+        w_reflected / w at unchanged weight."""
 
 
 def reflect(d, normal):
@@ -172,7 +173,7 @@ class Walker:
             n_here = dr.gather(mi.Float, self._n, ph.region)
             mut = mua + mus
             s = -dr.log(1 - ph.rng.next_float32()) / mut
-            t_b, nxt = geo.next_boundary(ph.p, ph.d, ph.region)
+            t_b, nxt = geo.next_boundary(ph.p, ph.d, ph.region, s)
             crosses = t_b <= s
             step = dr.select(crosses, t_b, s)
             ph.p = ph.p + ph.d * step
@@ -188,15 +189,16 @@ class Walker:
                         sn, cs = dr.sincos(self.k_mod * (ph.path_mm + extra))
                         top_re += score * cs
                         top_im += score * sn
-                    ph.w = w_refl
+                    # the reflected share goes on stochastically (MCML's default), which ends
+                    # a path at its first escape instead of tracing ever-fainter echoes
+                    reflect_p = w_refl / dr.maximum(ph.w, 1e-30)
                     ph.d = d_refl
-                    alive = w_refl > 0
+                    alive = ph.rng.next_float32() < reflect_p
                 elif nxt == air_bottom:
                     r, d_refl, _ = fresnel_split(ph.d, normal, n_here, n_next)
                     bottom += ph.w * (1 - r)
-                    ph.w *= r
                     ph.d = d_refl
-                    alive = r > 0
+                    alive = ph.rng.next_float32() < r
                 elif nxt == lost:
                     side += ph.w
                     alive = mi.Bool(False)
