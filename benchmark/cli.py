@@ -14,6 +14,7 @@ SUBCOMMAND_MODULES = (
     "benchmark.demo_cli",
     "materials.cli",
     "render.cli",
+    "render.dataset.cli",
     "detectors.cli",
     "benchmark.bench_cli",
     "device.cli",

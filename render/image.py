@@ -26,9 +26,8 @@ from render.walk import C_MM_PER_S, Photons, RegionOptics, Walker
 
 import cv2
 
-#: Lambertian albedo of the table under the limb (grey; an assumption, not from the papers).
-TABLE_ALBEDO = 0.2
-#: Depth of the table below the skin top for a planar patch (mm; a hand is ~20-30 mm thick).
+#: Depth of the table below the skin top for a planar patch unless the scene says (mm; a hand is
+#: ~20-30 mm thick).
 TABLE_DEPTH_PLANAR_MM = 25.0
 #: Radiance unit conversion: W mm⁻² sr⁻¹ → W m⁻² sr⁻¹.
 PER_MM2_TO_PER_M2 = 1e6
@@ -77,11 +76,11 @@ class CameraRenderer:
     """Renders bands of one scene through one camera; kernels are reused from band to band."""
 
     def __init__(self, scene, camera, interface: str | None = None, lights: PointLights | None = None,
-                 f_mod_hz: float = 0.0, roughness: float = 0.3, similarity: bool = False):
+                 f_mod_hz: float = 0.0, roughness: float = 0.3, similarity: bool | None = None):
         self.scene = scene
         self.camera = camera
         self.interface = interface or scene.render.interface
-        self.similarity = similarity
+        self.similarity = scene.render.similarity if similarity is None else similarity
         self.stack = layer_stack(scene)
         self.geometry = Geometry(self.stack)
         self.lights = lights or PointLights.from_led_arrays(scene.leds)
@@ -143,6 +142,8 @@ class CameraRenderer:
         return t, hit, dr.normalize(mi.Vector3f(q.x, 0, q.z + radius))
 
     def _table_depth_mm(self) -> float:
+        if self.scene.render.table_depth_mm is not None:
+            return self.scene.render.table_depth_mm
         s = self.stack
         return 2 * s.radius_mm if s.kind == "cylinder" else TABLE_DEPTH_PLANAR_MM
 
@@ -154,7 +155,7 @@ class CameraRenderer:
         ok = active & (d.z < 0)
         wi, dist, intensity, _ = self.surface.lights.sample(q, u)
         cos_i = dr.maximum(wi.z, 0.0)
-        radiance = TABLE_ALBEDO / math.pi * intensity * cos_i / (dist * dist) * self.surface.depolarised_factor
+        radiance = self.scene.render.table_albedo / math.pi * intensity * cos_i / (dist * dist) * self.surface.depolarised_factor
         return dr.select(ok, radiance, 0.0), t + dist
 
     # -- rendering -----------------------------------------------------------------------------

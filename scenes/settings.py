@@ -24,6 +24,13 @@ class RenderSettings(BaseModel):
     #: Longest path in scattering events (design card: truncation loss < 0.2 % at >= 3000, g = 0.9).
     max_depth: Annotated[int, interval(1, 1_000_000)] = 3000
     seed: Annotated[int, interval(0, 2**63 - 1)] = 0
+    #: Similarity relation (g -> 0, mus -> mus (1 - g)): ~10x shorter paths; its error against
+    #: full-g rendering is measured in tests/render (see NOTES.md).
+    similarity: bool = False
+    #: Lambertian albedo of the table under the limb and its depth below the skin top (mm; None:
+    #: 25 mm under a planar patch, the limb's diameter under a forearm).
+    table_albedo: Annotated[float, interval(0, 1)] = 0.2
+    table_depth_mm: Annotated[float, interval(0, 1000, "mm", lo_open=True)] | None = None
 
     @field_validator("bands_nm")
     @classmethod
