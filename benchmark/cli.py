@@ -31,7 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
         try:
             module = importlib.import_module(name)
         except ModuleNotFoundError as err:  # a package whose CLI is not written yet
-            if err.name != name:
+            if not (name == err.name or name.startswith(f"{err.name}.")):
                 raise
             continue
         module.register(subparsers)

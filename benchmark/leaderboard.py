@@ -12,12 +12,10 @@ MCC. :func:`check_against` compares a new leaderboard with the committed one.
 from __future__ import annotations
 
 import contextlib
-import importlib.metadata
 import json
 import math
 import multiprocessing
 import os
-import subprocess
 import time
 from collections import defaultdict
 from collections.abc import Callable, Mapping, Sequence
@@ -29,6 +27,7 @@ import numpy as np
 
 from benchmark.metrics import LOWER_IS_BETTER, image_metrics, per_vein_recall
 from benchmark.stats import Interval, bin_label, summarise
+from render.provenance import code_version
 
 SCHEMA_VERSION = 1
 JSON_NAME = "leaderboard.json"
@@ -248,26 +247,6 @@ def select_methods(spec: str, available: Sequence[str]) -> list[str]:
     if not names or unknown:
         raise ValueError(f"--methods must be 'all' or a comma-separated list of {sorted(available)}, got {spec!r}")
     return names
-
-
-def code_version() -> str:
-    """The installed veinbench version, with ``git describe --always --dirty`` when run from a checkout."""
-    try:
-        version = importlib.metadata.version("veinbench")
-    except importlib.metadata.PackageNotFoundError:
-        version = "unknown"
-    try:
-        described = subprocess.run(
-            ["git", "describe", "--always", "--dirty"],
-            cwd=Path(__file__).parent,
-            capture_output=True,
-            text=True,
-            timeout=10,
-            check=True,
-        ).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return version
-    return f"{version}+git.{described}"
 
 
 def render_markdown(board: Mapping[str, Any]) -> str:
