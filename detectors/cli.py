@@ -101,6 +101,10 @@ def detect(args: argparse.Namespace) -> int:
     params = dict(parse_param(p) for p in args.param)
     detector = registry.get(args.method, **params)
     image = read_image(args.image)
+    if args.normalise:
+        image = np.clip(image, 0.0, None) / max(float(image.max()), 1e-30)
+    elif image.max() > 1.0 or image.min() < 0.0:
+        raise ValueError(f"image: values span [{image.min():.4g}, {image.max():.4g}], not [0, 1]; pass --normalise to divide by the maximum")
     roi = read_image(args.mask) > 0.5 if args.mask else None
     start = time.perf_counter()
     veins = detector(image, roi)
@@ -134,6 +138,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--mask", type=Path, help="optional region-of-interest image (non-zero = inside)")
     parser.add_argument("--out", type=Path, help="write the vein mask as a PNG (0/255)")
     parser.add_argument("--overlay", type=Path, help="write the image with the veins drawn over it (PNG)")
+    parser.add_argument("--normalise", action="store_true", help="divide a float image (e.g. EXR radiance) by its maximum")
     parser.add_argument("--list", action="store_true", help="list the methods and their parameters")
     parser.set_defaults(func=detect)
 

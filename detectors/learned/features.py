@@ -3,7 +3,7 @@ Hessian eigenvalues (scikit-image `multiscale_basic_features`) of the flat-field
 from __future__ import annotations
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 from skimage.feature import multiscale_basic_features
 
 from detectors import preprocess
@@ -19,6 +19,12 @@ class FeatureConfig(BaseModel):
     sigma_max_px: float = Field(16.0, gt=0.0, le=128.0)
     num_sigma: int = Field(5, ge=1, le=12)
 
+    @model_validator(mode="after")
+    def _scales(self) -> "FeatureConfig":
+        if self.sigma_min_px >= self.sigma_max_px:
+            raise ValueError(f"sigma_min_px ({self.sigma_min_px}) must be < sigma_max_px ({self.sigma_max_px})")
+        return self
+
 
 def flat_field(image: np.ndarray, sigma_px: float) -> np.ndarray:
     """Relative contrast image / illumination - 1, the illumination being a wide Gaussian blur."""
@@ -28,8 +34,6 @@ def flat_field(image: np.ndarray, sigma_px: float) -> np.ndarray:
 
 def pixel_features(image: np.ndarray, config: FeatureConfig) -> np.ndarray:
     """Feature vectors of every pixel, shape (H, W, F), float32."""
-    if config.sigma_min_px >= config.sigma_max_px:
-        raise ValueError(f"sigma_min_px: must be < sigma_max_px ({config.sigma_max_px}), got {config.sigma_min_px}")
     return multiscale_basic_features(
         flat_field(image, config.flat_field_sigma_px),
         intensity=True,

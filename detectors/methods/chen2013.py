@@ -24,11 +24,11 @@ from typing import Annotated
 
 import cv2
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 from skimage.morphology import skeletonize
 
 from detectors import preprocess
-from detectors.methods.hessian import eigen, hessian
+from detectors.methods.hessian import Hessian, eigenvalues, hessian, principal_direction
 from detectors.registry import Method, Params
 from detectors.veinmap import VeinMap
 
@@ -49,45 +49,58 @@ class Chen2013Params(Params):
     normalisation_sigma_px: float = Field(16.0, gt=0.0, le=200.0, description="scale of the local contrast normalisation")
     min_length_px: int = Field(40, ge=0, le=5000, description="shortest kept vein (skeleton length)")
 
+    @model_validator(mode="after")
+    def _band(self) -> "Chen2013Params":
+        if self.dog_sigma_small_px >= self.dog_sigma_large_px:
+            raise ValueError(
+                f"dog_sigma_small_px ({self.dog_sigma_small_px}) must be smaller than dog_sigma_large_px ({self.dog_sigma_large_px})"
+            )
+        return self
 
-def vesselness(image: np.ndarray, roi: np.ndarray, params: Chen2013Params) -> tuple[np.ndarray, np.ndarray]:
-    """Multi-scale Eq. (1) vesselness of dark veins and the least-curvature angle at the best scale."""
-    best = np.zeros(image.shape, dtype=np.float32)
-    angle = np.zeros(image.shape, dtype=np.float32)
-    bright = -image  # veins as bright ridges, as the paper's model has them
+
+def vesselness(image: np.ndarray, roi: np.ndarray, params: Chen2013Params) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """Multi-scale Eq. (1) vesselness of dark veins, and the least-curvature direction (unit x, y
+    components) at the scale of the largest response."""
+    bright = -np.asarray(image, dtype=np.float32)  # veins as bright ridges, as the paper's model has them
+    best = np.zeros(bright.shape, dtype=np.float32)
+    best_h = None
+    rb_gain = np.float32(-1.0 / (2 * params.beta**2))
     for sigma in params.scales_px:
-        e = eigen(hessian(bright, sigma))
-        s2 = e.l1 * e.l1 + e.l2 * e.l2
-        c = params.c_fraction * float(np.sqrt(s2[roi].max())) or 1.0
-        rb2 = (e.l1 * e.l1) / np.maximum(e.l2 * e.l2, np.float32(1e-20))
-        v = np.exp(-rb2 / np.float32(2 * params.beta**2)) * (1.0 - np.exp(-s2 / np.float32(2 * c * c)))
-        v[e.l2 >= 0] = 0.0
+        h = hessian(bright, sigma)
+        l1, l2 = eigenvalues(h)
+        dark_vein = l2 < 0
+        l1 *= l1
+        l2 *= l2
+        s2 = l1 + l2
+        c2 = params.c_fraction**2 * float(np.max(s2, where=roi, initial=0.0)) or 1.0
+        np.maximum(l2, np.float32(1e-30), out=l2)
+        l1 /= l2  # R_B^2
+        v = np.exp(l1 * rb_gain)
+        s2 *= np.float32(-0.5 / c2)
+        np.exp(s2, out=s2)
+        v *= 1.0 - s2
+        v *= dark_vein
         better = v > best
-        best[better] = v[better]
-        angle[better] = e.angle1[better]
-    return best, angle
+        np.maximum(best, v, out=best)
+        best_h = h if best_h is None else Hessian(*(np.where(better, new, old) for new, old in zip(h, best_h)))
+    return best, principal_direction(best_h)
 
 
-def matched_line_filter(response: np.ndarray, angle: np.ndarray, length_px: float, samples: int) -> np.ndarray:
-    """Gaussian-weighted mean of `response` along the line through each pixel at `angle` (radians)."""
+def matched_line_filter(
+    response: np.ndarray, direction: tuple[np.ndarray, np.ndarray], length_px: float, samples: int
+) -> np.ndarray:
+    """Gaussian-weighted mean of `response` along the line through each pixel in `direction` (ux, uy)."""
     h, w = response.shape
     xs, ys = np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32))
-    ux, uy = np.cos(angle).astype(np.float32), np.sin(angle).astype(np.float32)
+    ux, uy = (np.asarray(c, dtype=np.float32) for c in direction)
     offsets = np.linspace(0.0, length_px / 2, samples // 2 + 1, dtype=np.float32)[1:]
     weights = np.exp(-0.5 * (np.concatenate([[0.0], offsets]) / (length_px / 4)) ** 2)
     weights /= weights[0] + 2 * weights[1:].sum()
     out = response * np.float32(weights[0])
     for t, wt in zip(offsets, weights[1:]):
-        dx, dy = ux * t, uy * t
-        for sign in (1.0, -1.0):  # the two samples at +t and -t along the line
-            sample = cv2.remap(
-                response,
-                cv2.scaleAdd(dx, sign, xs),
-                cv2.scaleAdd(dy, sign, ys),
-                cv2.INTER_LINEAR,
-                borderMode=cv2.BORDER_CONSTANT,
-                borderValue=0.0,
-            )
+        for step in (float(t), -float(t)):  # the two samples at +t and -t along the line
+            mapx, mapy = cv2.scaleAdd(ux, step, xs), cv2.scaleAdd(uy, step, ys)
+            sample = cv2.remap(response, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
             cv2.scaleAdd(sample, float(wt), out, dst=out)
     return out
 
@@ -104,15 +117,10 @@ def remove_short(mask: np.ndarray, min_length_px: int) -> tuple[np.ndarray, np.n
 
 
 def run(image: np.ndarray, roi: np.ndarray, params: Chen2013Params) -> VeinMap:
-    if params.dog_sigma_small_px >= params.dog_sigma_large_px:
-        raise ValueError(
-            f"dog_sigma_small_px: must be smaller than dog_sigma_large_px ({params.dog_sigma_large_px}), "
-            f"got {params.dog_sigma_small_px}"
-        )
     band = preprocess.difference_of_gaussians(image, params.dog_sigma_small_px, params.dog_sigma_large_px)
     smooth = preprocess.gaussian(band, params.lowpass_sigma_px)
-    v, angle = vesselness(smooth, roi, params)
-    lines = matched_line_filter(v, angle, params.line_length_px, params.line_samples)
+    v, direction = vesselness(smooth, roi, params)
+    lines = matched_line_filter(v, direction, params.line_length_px, params.line_samples)
     normalised = preprocess.local_contrast_normalise(lines, params.normalisation_sigma_px) * roi
     values = normalised[roi]
     mask = roi & (normalised > preprocess.otsu_threshold(values)) if values.max() > 0 else np.zeros_like(roi)

@@ -4,6 +4,9 @@ Clustering runs on the grey-level histogram: Lloyd's k-means (scikit-learn) over
 each weighted by its pixel count, minimises exactly the same sum of squared errors as clustering the
 pixels one by one, at a fraction of the cost. Levels are 1/4095 apart (12 bit), so images with at most
 4096 grey levels (8-bit, 12-bit sensors, CLAHE output) are clustered exactly.
+
+The bare method clusters the ROI's pixels: give it the skin as ROI, since on a raw frame with a dark
+background the darkest cluster is the background (`fernandez2017_kmeans` handles raw frames).
 """
 from __future__ import annotations
 

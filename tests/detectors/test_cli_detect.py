@@ -92,3 +92,14 @@ def test_train_learned_subcommand_writes_weights(tmp_path, phantom, capsys):
     assert "learned_pixel: trained on 1 images" in capsys.readouterr().out
     veins = detectors.get("learned_pixel", weights=str(out))(phantom.training_pairs(n_images=1, seed=3001)[0][0])
     assert veins.mask.any()
+
+
+def test_radiance_images_need_normalise(tmp_path, easy_scene, capsys):
+    path = tmp_path / "radiance.npy"
+    np.save(path, (easy_scene.image * 37.5).astype(np.float32))  # e.g. W m^-2 sr^-1, not [0, 1]
+    with pytest.raises(ValueError, match=r"image: values span \[1.096, 23.61\], not \[0, 1\]; pass --normalise"):
+        _run(["detect", str(path), "--method", "kmeans"])
+    out = tmp_path / "m.png"
+    assert _run(["detect", str(path), "--method", "fernandez2017_kmeans", "--normalise", "--out", str(out)]) == 0
+    expected = detectors.get("fernandez2017_kmeans")(easy_scene.image / easy_scene.image.max()).mask
+    assert np.array_equal(cv2.imread(str(out), cv2.IMREAD_UNCHANGED) > 0, expected)

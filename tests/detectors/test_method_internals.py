@@ -1,8 +1,6 @@
 """Building blocks of the methods against exact references and known geometry."""
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 from scipy.ndimage import gaussian_filter
@@ -36,7 +34,7 @@ def test_kmeans_keeps_exactly_the_darkest_cluster():
 def test_hessian_matches_gaussian_derivative_filters():
     rng = np.random.default_rng(1)
     image = gaussian_filter(rng.random((160, 200)), 2.0)
-    for sigma, tolerance in ((3.0, 0.003), (12.0, 0.025)):  # full resolution; decimated by 2
+    for sigma, tolerance in ((3.0, 0.003), (6.0, 0.01), (12.0, 0.025)):  # kernels; blur + differences; decimated
         h = hessian.hessian(image, sigma)
         for got, order in ((h.xx, (0, 2)), (h.xy, (1, 1)), (h.yy, (2, 0))):
             ref = gaussian_filter(image, sigma, order=order, mode="nearest", truncate=6) * sigma**2
@@ -44,24 +42,27 @@ def test_hessian_matches_gaussian_derivative_filters():
             assert np.abs(got - ref)[inner].max() <= tolerance * np.abs(ref[inner]).max()
 
 
-def test_closed_form_eigenvalues_match_numpy():
+def test_closed_form_eigen_decomposition_matches_numpy():
     rng = np.random.default_rng(2)
     xx, xy, yy = (rng.normal(size=(20, 30)).astype(np.float32) for _ in range(3))
-    e = hessian.eigen(hessian.Hessian(xx, xy, yy))
+    xy[0, :5], xx[0, :5], yy[0, :5] = 0.0, -1.0, 1.0  # the degenerate case of the direction formula
+    h = hessian.Hessian(xx, xy, yy)
+    l1, l2 = hessian.eigenvalues(h)
     ref = np.linalg.eigvalsh(np.stack([np.stack([xx, xy], -1), np.stack([xy, yy], -1)], -2))
-    np.testing.assert_allclose(e.l1, ref[..., 1], atol=1e-5)
-    np.testing.assert_allclose(e.l2, ref[..., 0], atol=1e-5)
-    v = np.stack([np.cos(e.angle1), np.sin(e.angle1)], -1)  # H v = l1 v
-    hv = np.stack([xx * v[..., 0] + xy * v[..., 1], xy * v[..., 0] + yy * v[..., 1]], -1)
-    np.testing.assert_allclose(hv, e.l1[..., None] * v, atol=1e-4)
+    np.testing.assert_allclose(l1, ref[..., 1], atol=1e-5)
+    np.testing.assert_allclose(l2, ref[..., 0], atol=1e-5)
+    ux, uy = hessian.principal_direction(h)  # H u = l1 u, |u| = 1
+    np.testing.assert_allclose(np.hypot(ux, uy), 1.0, atol=1e-5)
+    np.testing.assert_allclose(xx * ux + xy * uy, l1 * ux, atol=1e-4)
+    np.testing.assert_allclose(xy * ux + yy * uy, l1 * uy, atol=1e-4)
 
 
 def test_vesselness_sees_dark_lines_only_and_points_along_them():
     params = chen2013.Chen2013Params(scales_px=(3.0,))
     roi = np.ones((96, 128), bool)
-    v, angle = chen2013.vesselness(_dark_line(), roi, params)
+    v, (ux, uy) = chen2013.vesselness(_dark_line(), roi, params)
     assert v[48, 64] > 0.5
-    assert abs(math.sin(angle[48, 64])) < 0.05  # least curvature along x, the line's direction
+    assert abs(ux[48, 64]) > 0.999 and abs(uy[48, 64]) < 0.05  # least curvature along x, the line's direction
     v_bright, _ = chen2013.vesselness(1.0 - _dark_line(), roi, params)
     assert v_bright[48, 64] == 0.0  # a bright ridge has l2 >= 0 in the vein-bright frame
 
@@ -70,8 +71,8 @@ def test_matched_line_filter_keeps_lines_and_dims_dots():
     response = np.zeros((80, 80), np.float32)
     response[40, 5:75] = 1.0  # a long horizontal line
     response[10, 20] = 1.0  # an isolated dot
-    angle = np.zeros_like(response)  # least curvature along x everywhere
-    out = chen2013.matched_line_filter(response, angle, 31.0, 9)
+    along_x = (np.ones_like(response), np.zeros_like(response))  # least curvature along x everywhere
+    out = chen2013.matched_line_filter(response, along_x, 31.0, 9)
     assert out[40, 40] == pytest.approx(1.0, abs=1e-5)
     assert out[10, 20] < 0.25
 
