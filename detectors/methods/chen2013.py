@@ -24,7 +24,7 @@ from typing import Annotated
 
 import cv2
 import numpy as np
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 from skimage.morphology import skeletonize
 
 from detectors import preprocess
@@ -45,9 +45,16 @@ class Chen2013Params(Params):
     beta: float = Field(0.5, gt=0.0, le=5.0, description="weight of the blob ratio R_B in Eq. (1)")
     c_fraction: float = Field(0.5, gt=0.0, le=5.0, description="c of Eq. (1) as a fraction of the largest S per scale")
     line_length_px: float = Field(31.0, ge=3.0, le=201.0, description="length of the matched line filter (4 sigma of its weights)")
-    line_samples: int = Field(9, ge=3, le=41, description="samples along the matched line filter (odd: centre + pairs)")
+    line_samples: int = Field(9, ge=3, le=41, description="samples along the matched line filter (odd)")
     normalisation_sigma_px: float = Field(16.0, gt=0.0, le=200.0, description="scale of the local contrast normalisation")
     min_length_px: int = Field(40, ge=0, le=5000, description="shortest kept vein (skeleton length)")
+
+    @field_validator("line_samples")
+    @classmethod
+    def _odd(cls, value: int) -> int:
+        if value % 2 == 0:
+            raise ValueError("must be odd (the centre and pairs at +-t)")
+        return value
 
     @model_validator(mode="after")
     def _band(self) -> "Chen2013Params":
