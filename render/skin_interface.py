@@ -138,7 +138,7 @@ class SkinSurface:
         if self.camera_pol is None:
             value = stokes[0]
         else:
-            axis = mi.Vector3f(*self.camera_pol.astype(np.float32))
+            axis = mi.Vector3f(*[float(c) for c in self.camera_pol])
             axis = dr.normalize(axis - dr.dot(axis, to_camera) * to_camera)
             stokes = _stokes_through(stokes, to_camera, s_out, axis)
             value = (POLARIZER_T1 + POLARIZER_T2) / 2 * stokes[0] + (POLARIZER_T1 - POLARIZER_T2) / 2 * stokes[1]
