@@ -41,7 +41,11 @@ TARGET_MS = {"max_curvature": 100.0, "fernandez2017_kmeans": 50.0, "chen2013": 1
 
 #: Published timings (ms per frame) and where they come from.
 PAPER_MS = {
-    "max_curvature": (1200.0, "paper 1: 1.2 s on an i5-4210M incl. preprocessing; bob.bio.vein's Python takes ~4.8 s here"),
+    "max_curvature": (
+        1200.0,
+        "paper 1: 1.2 s on an i5-4210M incl. preprocessing; on this machine bob.bio.vein's Python reference takes "
+        "~4.8 s (issue #5) and the loop transcription in tests/detectors/miura2007_reference.py ~5 s",
+    ),
     "fernandez2017_max_curvature": (1200.0, "paper 1: 1.2 s on an i5-4210M (2.6 GHz)"),
     "fernandez2017_kmeans": (588.0, "paper 1: 588 ms on an i5-4210M (2.6 GHz)"),
     "chen2013": (None, "paper 2: > 15 Hz required, run on a laptop GPU; no time given for the segmentation"),
