@@ -145,6 +145,7 @@ def fake_plugins(monkeypatch):
 
 
 def test_plugin_entry_point_joins_the_registry(fake_plugins, image):
+    assert registry.ENTRY_POINT_GROUP == "veinbench.detectors"
     with pytest.warns(RuntimeWarning) as caught:
         names = detectors.available()
     assert sorted(str(w.message).split("'")[1] for w in caught) == ["kmeans", "missing", "wrong_type"]
