@@ -91,7 +91,7 @@ class CameraRenderer:
         self.surface = SkinSurface(LightSampler(self.lights), self.interface, roughness, cam_pol)
         self.f_mod_hz = f_mod_hz
         self.k_mod = 2 * math.pi * f_mod_hz / C_MM_PER_S
-        self.walker = Walker(self.geometry, self._optics(scene.render.bands_nm[0]), self.surface,
+        self.walker = Walker(self.geometry, self.optics(scene.render.bands_nm[0]), self.surface,
                              max_depth=scene.render.max_depth, f_mod_hz=f_mod_hz)
         rot, trans = camera.extrinsics()
         self._cam_to_world = rot.T
@@ -100,9 +100,9 @@ class CameraRenderer:
         self._gx = mi.Float(grid[..., 0].ravel())
         self._gy = mi.Float(grid[..., 1].ravel())
 
-    def _optics(self, band_nm: float) -> RegionOptics:
+    def optics(self, band_nm: float) -> RegionOptics:
+        """The scene's region coefficients at one band (from `materials`)."""
         mua, mus, g, n = region_coefficients(self.scene, band_nm)
-        self.surface.set_index(n[0])
         return RegionOptics.for_geometry(self.geometry, mua, mus, g, n, similarity=self.similarity)
 
     # -- rays ----------------------------------------------------------------------------------
@@ -160,13 +160,16 @@ class CameraRenderer:
 
     # -- rendering -----------------------------------------------------------------------------
     def render_band(self, band_nm: float, spp: int | None = None, seed: int | None = None,
-                    progress: bool = False) -> BandImage:
-        """Render one band (nm) with `spp` samples per pixel (default: the scene's)."""
+                    progress: bool = False, optics: RegionOptics | None = None) -> BandImage:
+        """Render one band (nm) with `spp` samples per pixel (default: the scene's). `optics`
+        replaces the materials' coefficients (e.g. to compare with a reference calculation)."""
         spp = spp or self.scene.render.spp
         seed = self.scene.render.seed if seed is None else seed
         if spp < 2:
             raise ValueError(f"spp: must be >= 2 (two passes give the standard error), got {spp}")
-        self.walker.set_optics(self._optics(band_nm))
+        optics = optics or self.optics(band_nm)
+        self.surface.set_index(float(optics.n[0]))
+        self.walker.set_optics(optics)
         width, height = self.camera.width_px, self.camera.height_px
         pixels = width * height
         passes = pass_count(spp, pixels)
