@@ -27,10 +27,12 @@ import numpy as np
 from render.image import CameraRenderer, camera_model
 from render.lights import PointLights
 from render.provenance import code_version
-from render.sensors import BandpassFilter, LedSpectrum, StereoPair, TofCamera, TofFrame, choose_bands, load_sensor
+from render.sensors import (BandpassFilter, LedSpectrum, Sensor, StereoPair, TabulatedCurve, TofCamera, TofFrame,
+                            choose_bands, load_sensor)
 from render.sensors.quadrature import band_weights
 from render.sensors.tof import SR4000_INTEGRATION_BASE_S, SR4000_INTEGRATION_STEP_S
 from render.truth import CameraTruth, ControlPoints, calibration, camera_truth, centrelines, control_points
+from scenes import Camera, Scene
 
 #: Largest seed accepted (63 bits, as the dataset's per-sample seeds).
 MAX_SEED = 2**63 - 1
@@ -63,7 +65,7 @@ class CameraCapture:
 class SceneCapture:
     """Everything captured from one scene with one seed (`scene` is `Scene.resolved()`)."""
 
-    scene: Any
+    scene: Scene
     seed: int
     cameras: dict[str, CameraCapture]
     centrelines: dict[str, np.ndarray]
@@ -71,16 +73,17 @@ class SceneCapture:
     stats: dict[str, Any]
 
 
-def scene_led_spectrum(scene) -> LedSpectrum:
+def scene_led_spectrum(scene: Scene) -> LedSpectrum:
     """The one Gaussian spectrum shared by every LED array of the scene."""
     spectra = {(led.peak_nm, led.fwhm_nm) for led in scene.leds}
     if len(spectra) != 1:
-        raise ValueError(f"leds[*].peak_nm/fwhm_nm: capture needs one LED spectrum for all arrays, got {sorted(spectra)}")
+        raise ValueError(f"leds[*].peak_nm/fwhm_nm: capture needs one LED spectrum for all arrays, "
+                         f"got {sorted(spectra)}")
     peak, fwhm = spectra.pop()
     return LedSpectrum(peak_nm=peak, fwhm_nm=fwhm)
 
 
-def camera_sensor(scene, camera):
+def camera_sensor(scene: Scene, camera: Camera) -> Sensor | TofCamera:
     """The sensor model of `camera`: its file's `Sensor` or `TofCamera` (a stereo file gives the
     pair's left or right sensor, by the scene's stereo pairs) with the scene camera's intrinsics,
     resolution and distortion, and the camera's filter centre/width if it has one."""
@@ -98,7 +101,8 @@ def camera_sensor(scene, camera):
     return sensor.model_copy(update=update)
 
 
-def quadrature_bands(spectrum: LedSpectrum, filter, qe, n_bands: int) -> np.ndarray:
+def quadrature_bands(spectrum: LedSpectrum, filter: BandpassFilter | None, qe: TabulatedCurve,
+                     n_bands: int) -> np.ndarray:
     """Bands (nm) for spectrum × filter × QE: the peak for one band, else `choose_bands`."""
     if n_bands == 1:
         return np.array([spectrum.peak_nm])
@@ -133,7 +137,7 @@ def _seeds(seed: int, n_cameras: int) -> tuple[list[np.random.SeedSequence], np.
     return render.spawn(n_cameras), points, noise
 
 
-def capture(scene, seed: int, spp: int | None = None, cameras: list[str] | None = None, progress: bool = False,
+def capture(scene: Scene, seed: int, spp: int | None = None, cameras: list[str] | None = None, progress: bool = False,
             n_control_points: int = 10) -> SceneCapture:
     """Render and expose every camera of `scene` (or the named subset) with `spp` samples per pixel
     (default: the scene's); see the module docstring."""
@@ -160,8 +164,8 @@ def capture(scene, seed: int, spp: int | None = None, cameras: list[str] | None 
     return SceneCapture(scene.resolved(), int(seed), results, centrelines(scene), points, stats)
 
 
-def _capture_camera(scene, camera, n_bands: int, render_seed: np.random.SeedSequence, rng: np.random.Generator,
-                    spp: int | None, progress: bool) -> CameraCapture:
+def _capture_camera(scene: Scene, camera: Camera, n_bands: int, render_seed: np.random.SeedSequence,
+                    rng: np.random.Generator, spp: int | None, progress: bool) -> CameraCapture:
     sensor = camera_sensor(scene, camera)
     tof = isinstance(sensor, TofCamera)
     if tof:
@@ -178,7 +182,8 @@ def _capture_camera(scene, camera, n_bands: int, render_seed: np.random.SeedSequ
     bands = quadrature_bands(spectrum, sensor.filter, sensor.emva.qe, n_bands)
     weights = band_weights(bands, spectrum, sensor.filter, sensor.emva.qe)
     band_seeds = render_seed.generate_state(len(bands), np.uint32)
-    images = [renderer.render_band(float(b), spp=spp, seed=int(s), progress=progress) for b, s in zip(bands, band_seeds)]
+    images = [renderer.render_band(float(band), spp=spp, seed=int(band_seed), progress=progress)
+              for band, band_seed in zip(bands, band_seeds)]
     dc = np.stack([im.radiance for im in images])
     radiance = (np.tensordot(weights, dc, axes=1) / weights.sum()).astype(np.float32)
     if tof:

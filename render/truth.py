@@ -22,6 +22,7 @@ import numpy as np
 
 from render.image import camera_model
 from render.sensors import pixel_rays
+from scenes import Camera, Scene, SceneGeometry
 
 #: Centreline pieces are at most this long on the image (px) before rasterising, so the drawn
 #: polyline follows the distorted projection of each straight capsule axis.
@@ -66,7 +67,7 @@ class ControlPoints:
     pixels: dict[str, np.ndarray]
 
 
-def calibration(camera) -> dict[str, Any]:
+def calibration(camera: Camera) -> dict[str, Any]:
     """OpenCV calibration of a `scenes.Camera`: K (3×3 px), dist (k1, k2, p1, p2, k3), R (3×3) and
     t (3, mm) with X_cam = R X_world + t, width/height (px), and `world_to_camera` (4×4)."""
     rot, trans = camera.extrinsics()
@@ -87,13 +88,14 @@ def project_points(points_world_mm: np.ndarray, calib: dict[str, Any]) -> np.nda
     return uv.reshape(-1, 2)
 
 
-def world_rays(camera) -> tuple[np.ndarray, np.ndarray]:
+def world_rays(camera: Camera) -> tuple[np.ndarray, np.ndarray]:
     """Camera centre (3, world mm) and unit world directions (H×W×3) of the pixel-centre rays."""
     rot, _ = camera.extrinsics()
     return np.asarray(camera.position_mm, float), pixel_rays(camera_model(camera)) @ rot
 
 
-def skin_hit(geometry, origin: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def skin_hit(geometry: SceneGeometry, origin: np.ndarray,
+             directions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The renderer's skin intersection of rays origin + t·d (d unit, (..., 3)).
 
     Returns (t_mm, hit, t_inside_mm): distance to the skin (NaN on a miss) and how far the straight
@@ -105,7 +107,8 @@ def skin_hit(geometry, origin: np.ndarray, directions: np.ndarray) -> tuple[np.n
         if geometry.site == "planar":
             t = -o[2] / d[..., 2]
             q = o + t[..., None] * d
-            hit = (d[..., 2] < 0) & (q[..., 0] >= x_lo) & (q[..., 0] <= x_hi) & (q[..., 1] >= y_lo) & (q[..., 1] <= y_hi)
+            on_patch = (q[..., 0] >= x_lo) & (q[..., 0] <= x_hi) & (q[..., 1] >= y_lo) & (q[..., 1] <= y_hi)
+            hit = (d[..., 2] < 0) & on_patch
             inside = np.full(t.shape, math.inf)
         else:
             radius = geometry.surface.radius_mm
@@ -122,7 +125,7 @@ def skin_hit(geometry, origin: np.ndarray, directions: np.ndarray) -> tuple[np.n
     return np.where(hit, t, np.nan), hit, np.where(hit, inside, np.nan)
 
 
-def surface_normals(geometry, points_mm: np.ndarray) -> np.ndarray:
+def surface_normals(geometry: SceneGeometry, points_mm: np.ndarray) -> np.ndarray:
     """Outward unit skin normals (..., 3) at skin points (plane: +z; forearm: radial from the axis)."""
     pts = np.asarray(points_mm, float)
     if geometry.site == "planar":
@@ -187,7 +190,7 @@ def _closest_on_polyline(points: np.ndarray, polyline: np.ndarray) -> np.ndarray
     return out
 
 
-def field_radius(camera) -> float:
+def field_radius(camera: Camera) -> float:
     """Largest undistorted normalised radius √(x² + y²)/z seen by any pixel centre of the camera."""
     rays = pixel_rays(camera_model(camera))
     return float(np.max(np.hypot(rays[..., 0], rays[..., 1]) / rays[..., 2]))
@@ -202,7 +205,7 @@ def _in_field(points_cam: np.ndarray, radius: float) -> np.ndarray:
     return (z > 0) & (r <= radius * (1 + 1e-9))
 
 
-def centreline_mask(polyline_mm: np.ndarray, camera) -> np.ndarray:
+def centreline_mask(polyline_mm: np.ndarray, camera: Camera) -> np.ndarray:
     """The 1 px wide (8-connected) image of a world polyline (M×3 mm) through the camera's lens.
 
     Each segment is split into pieces at most `CENTRELINE_PIECE_PX` long on the image; the parts in
@@ -234,7 +237,7 @@ def centreline_mask(polyline_mm: np.ndarray, camera) -> np.ndarray:
     return mask.astype(bool)
 
 
-def camera_truth(scene, camera) -> CameraTruth:
+def camera_truth(scene: Scene, camera: Camera) -> CameraTruth:
     """Geometric truth of `camera` (a `scenes.Camera` of `scene`)."""
     geometry = scene.geometry()
     shape = (camera.height_px, camera.width_px)
@@ -252,9 +255,7 @@ def camera_truth(scene, camera) -> CameraTruth:
         p, d, limit = point[roi], dirs[roi], inside[roi]
         entries = np.full((len(geometry.veins), len(p)), np.inf)
         for k, vein in enumerate(geometry.veins):
-            for a, b in zip(*vein.segments):
-                if np.array_equal(a, b):
-                    continue
+            for a, b in zip(*vein.segments):  # scenes refuses repeated centreline points
                 s = capsule_entry(p, d, a, b, vein.radius_mm)
                 entries[k] = np.fmin(entries[k], np.where(s <= limit, s, np.nan))
         first = np.argmin(entries, axis=0)
@@ -274,12 +275,12 @@ def camera_truth(scene, camera) -> CameraTruth:
     return CameraTruth(camera.name, roi, point, normal, depth, vein_id, vein_depth, centre_depth, masks)
 
 
-def centrelines(scene) -> dict[str, np.ndarray]:
+def centrelines(scene: Scene) -> dict[str, np.ndarray]:
     """3-D vein centrelines: world polyline (N×3 mm) per vein name."""
     return {vein.name: vein.points_mm.copy() for vein in scene.geometry().veins}
 
 
-def _visible(points_world: np.ndarray, normals: np.ndarray, camera) -> np.ndarray:
+def _visible(points_world: np.ndarray, normals: np.ndarray, camera: Camera) -> np.ndarray:
     """Skin points seen by `camera`: facing it, in its field and projected inside the image (the
     skin is convex, so a facing point is not hidden by other skin)."""
     calib = calibration(camera)
@@ -287,11 +288,12 @@ def _visible(points_world: np.ndarray, normals: np.ndarray, camera) -> np.ndarra
     ok = facing & _in_field(points_world @ calib["R"].T + calib["t"], field_radius(camera))
     uv = np.full((len(points_world), 2), np.nan)
     uv[ok] = project_points(points_world[ok], calib)
-    inside = (uv[:, 0] >= -0.5) & (uv[:, 0] <= camera.width_px - 0.5) & (uv[:, 1] >= -0.5) & (uv[:, 1] <= camera.height_px - 0.5)
+    inside = ((uv[:, 0] >= -0.5) & (uv[:, 0] <= camera.width_px - 0.5)
+              & (uv[:, 1] >= -0.5) & (uv[:, 1] <= camera.height_px - 0.5))
     return ok & inside
 
 
-def control_points(scene, truths: dict[str, CameraTruth], n: int = 10,
+def control_points(scene: Scene, truths: dict[str, CameraTruth], n: int = 10,
                    seed: int | np.random.SeedSequence = 0) -> ControlPoints:
     """`n` distinct skin points seen by every camera in `truths` (name → truth), drawn with `seed`
     among the pixel centres of the reference camera: the first TOF camera, else the first camera."""

@@ -1,6 +1,7 @@
 """Rendered time of flight through the whole capture (issue #4): the SR4000 model sees the phase of
 light that really travelled, so a white diffuse target is measured without bias and skin is
-measured too far by the subsurface path, the more so the less the tissue absorbs."""
+measured too far by the subsurface path, the more so the less the tissue absorbs; a pixel that sees
+skin and table at once returns a depth between the two (a flying pixel)."""
 import math
 
 import numpy as np
@@ -77,3 +78,19 @@ def test_skin_depth_is_biased_deeper_the_less_the_tissue_absorbs():
           f"blood-rich dermis/fat {high:.2f} ± {high_se:.2f} mm")
     assert high > 5 * high_se
     assert low - high > 5 * math.hypot(low_se, high_se)
+
+
+def test_a_pixel_across_the_skin_edge_is_a_flying_pixel():
+    # the patch edge x = 50 mm lies under the centres of pixel column 20; a white table 500 mm lower
+    f, width = 400.0, 40
+    x_cam = 50.0 - (20 - (width - 1) / 2) / f * DISTANCE_MM
+    data = scene_data([100.0, 100.0], tof_camera(x_cam, DISTANCE_MM, f, width=width), table_depth_mm=500.0,
+                      table_albedo=0.9)
+    shot = capture(scenes.Scene.from_data(data), seed=5, spp=64, n_control_points=0).cameras["tof"]
+    d, roi = shot.tof.distance_mm, shot.truth.roi
+    assert roi[:, :20].all() and not roi[:, 21:].any()
+    rows = slice(8, 24)
+    skin, table, edge = d[rows, 10:18].mean(), d[rows, 24:32].mean(), d[rows, 20]
+    print(f"\nskin {skin:.0f} mm, table {table:.0f} mm, edge pixels {edge.min():.0f}-{edge.max():.0f} mm")
+    assert 1000.0 < skin < 1050.0 and abs(table - 1500.0) < 5.0
+    assert (edge > skin + 50.0).all() and (edge < table - 50.0).all()  # neither surface: a mixed return

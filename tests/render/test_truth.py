@@ -38,7 +38,8 @@ def planar_scene(cameras, depth_mm=2.5, radius_mm=1.0, size_mm=(200.0, 200.0)):
 
 def forearm_scene(cameras, radius_mm=40.0, depth_mm=3.0):
     return scenes.Scene.from_data({
-        "name": "arm", "site": {"kind": "forearm", "region": "forearm_anterior", "radius_mm": radius_mm, "length_mm": 400.0},
+        "name": "arm",
+        "site": {"kind": "forearm", "region": "forearm_anterior", "radius_mm": radius_mm, "length_mm": 400.0},
         "demographics": {"fitzpatrick": 3, "bmi": 25.0},
         "veins": [{"name": "top", "points": [[0.0, -190.0, depth_mm], [0.0, 190.0, depth_mm]], "radius_mm": 0.8}],
         "cameras": cameras,
@@ -95,7 +96,8 @@ def test_vein_depth_along_near_vertical_rays_is_d_minus_the_chord():
 
 def test_planar_patch_edge_bounds_the_roi():
     h, half = 100.0, 5.0
-    scene = planar_scene([camera(width=81, f=400.0, height_mm=h)], depth_mm=2.0, radius_mm=0.5, size_mm=(2 * half, 200.0))
+    scene = planar_scene([camera(width=81, f=400.0, height_mm=h)], depth_mm=2.0, radius_mm=0.5,
+                         size_mm=(2 * half, 200.0))
     cam = scene.cameras[0]
     truth = camera_truth(scene, cam)
     edge_px = cam.fx * half / h
@@ -129,7 +131,8 @@ def test_control_points_project_back_to_their_pixels_through_the_distortion():
     # oblique poses: R is not symmetric, so a transposed rotation anywhere would show
     tof = camera("tof", width=176, height=144, f=262.92, kind="tof", sensor="sr4000", position_mm=[30.0, -10.0, 400.0],
                  look_at_mm=[0.0, 5.0, 0.0], **SR4000_DISTORTION)
-    swir = camera("swir", width=160, height=128, f=600.0, position_mm=[-40.0, -20.0, 300.0], look_at_mm=[0.0, 10.0, 0.0])
+    swir = camera("swir", width=160, height=128, f=600.0, position_mm=[-40.0, -20.0, 300.0],
+                  look_at_mm=[0.0, 10.0, 0.0])
     scene = planar_scene([swir, tof], size_mm=(60.0, 60.0))
     truths = {c.name: camera_truth(scene, c) for c in scene.all_cameras()}
     points = control_points(scene, truths, n=10, seed=7)
