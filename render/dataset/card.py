@@ -38,6 +38,7 @@ def build_card(settings: Mapping[str, Any], samples: int, generator: Mapping[str
         "format": FORMAT,
         "generator": dict(generator),
         "settings": dict(settings),
+        "licence": settings.get("licence"),
         "samples": samples,
         "sampling": SAMPLING,
         "units": UNITS,

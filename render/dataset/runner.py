@@ -71,7 +71,7 @@ def run_dask(fn: Callable[[Any], Any], tasks: Iterable[Any], scheduler: Any, key
     futures = [client.submit(fn, task, key=key(task), pure=False) for task in tasks]
     finished = False
     try:
-        for future in as_completed(futures):
+        for future in as_completed(futures, loop=client.loop):
             yield future.result()
         finished = True
     finally:
