@@ -34,7 +34,7 @@ cameras:
     cx: 80.0
     cy: 64.0
     sensor: goldeye_p032
-    exposure_s: 0.01
+    exposure_s: 2.5e-5     # 25 us: the brightest 1 % of skin pixels at ~60 % of full well (measured with render.capture)
     position_mm: [0.0, 0.0, 120.0]
     look_at_mm: [0.0, 0.0, 0.0]
     up: [0.0, 1.0, 0.0]

@@ -54,7 +54,7 @@ stereo_pairs:
       sensor: firefly_mv_stereo
       filter: {cwl_nm: 955.0, fwhm_nm: 210.0}   # 850-1060 nm bandpass (paper, Methods; Results say "940 nm")
       polarizer_deg: 90.0  # crossed with the LED polarisers (paper)
-      exposure_s: 0.016    # assumption: one frame at 60 fps
+      exposure_s: 0.003    # brightest 1 % of skin pixels at ~60 % of full well (measured with render.capture; 60 fps allows up to 16 ms)
 leds:
   # 12 arrays (paper) of 6 diodes at 5 mm pitch (assumption) on a ring around the stereo axis,
   # each 120 mm from the aim point at 45 deg from the skin normal (assumption: the middle of the

@@ -39,7 +39,7 @@ cameras:
     cx: 317.5
     cy: 253.5
     sensor: goldeye_p032
-    exposure_s: 0.01       # assumption
+    exposure_s: 1.2e-4     # brightest 1 % of skin pixels at ~60 % of full well (measured with render.capture)
     position_mm: [0.0, 0.0, 400.0]   # assumption: 400 mm above the table
     look_at_mm: [0.0, 0.0, 0.0]
     up: [0.0, 1.0, 0.0]
@@ -57,7 +57,7 @@ cameras:
     p2: -3.26e-5
     k3: 0.0
     sensor: sr4000
-    exposure_s: 0.0085     # assumption: 8.5 ms integration time (Chiabrando et al. study)
+    exposure_s: 0.0033     # 0.3 ms + 30 x 0.1 ms: 8.5 ms (Chiabrando et al.) saturates 44 % of pixels at 400 mm
     position_mm: [90.0, 0.0, 400.0]  # assumption: beside the SWIR camera and the right LED array
     look_at_mm: [90.0, 0.0, 0.0]     # image plane parallel to the table (paper)
     up: [0.0, 1.0, 0.0]
