@@ -1,8 +1,8 @@
 """Optical properties of a tissue at any wavelength: μa, μs, g, n (coefficients in mm⁻¹).
 
-μa = B·μa_blood(S) + W·μa_water + F·μa_lipid + M·μa_melanosome, with B, S, W, F, M the tissue's
-blood, saturation, extravascular water, fat and melanosome fractions (no baseline term: collagen
-and other proteins are not modelled, for lack of data). The renderer uses μs and g directly, so
+μa = B·μa_blood(S) + W·μa_water + F·μa_lipid + M·μa_melanosome + X·μa_matrix, with B, S, W, F, M,
+X the tissue's blood, saturation, extravascular water, fat, melanosome and matrix (protein/cell)
+fractions; the matrix absorbs as the non-water part of Jacques' (1998) bloodless skin. The renderer uses μs and g directly, so
 μs = μs′ / (1 − g).
 """
 from __future__ import annotations
@@ -14,7 +14,7 @@ from numpy.typing import ArrayLike
 
 from materials.refractive import refractive_index
 from materials.scattering import reduced_scattering_mm, whole_blood_scattering
-from materials.spectra import blood_mua_mm, lipid_mua_mm, melanosome_mua_mm, water_mua_mm
+from materials.spectra import blood_mua_mm, lipid_mua_mm, matrix_mua_mm, melanosome_mua_mm, water_mua_mm
 from materials.tissue import Tissue
 from materials.checks import check_wavelength_nm
 
@@ -43,6 +43,8 @@ def absorption_mm(tissue: Tissue, wavelength_nm: ArrayLike, allow_extrapolation:
         mua += tissue.water_fraction * water_mua_mm(wavelength, allow_extrapolation)
     if tissue.fat_fraction:
         mua += tissue.fat_fraction * lipid_mua_mm(wavelength, allow_extrapolation)
+    if tissue.matrix_volume_fraction:
+        mua += tissue.matrix_volume_fraction * matrix_mua_mm(wavelength, allow_extrapolation)
     if tissue.melanin_fraction:
         mua += tissue.melanin_fraction * melanosome_mua_mm(wavelength, tissue.pheomelanin_ratio,
                                                            allow_extrapolation)

@@ -6,10 +6,12 @@ flags are in `data/SOURCES.md`; the choices made where the data leave gaps are d
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from numpy.typing import ArrayLike
 
-from materials.tables import spectrum
+from materials.tables import row, spectrum
 from materials.checks import check_fraction, check_wavelength_nm
 
 #: Water volume fraction of whole blood. Assumption (no table states it): ≈ 0.8 for Hct ≈ 45 %;
@@ -128,3 +130,33 @@ def melanosome_mua_mm(wavelength_nm: ArrayLike, pheomelanin_ratio: float = 0.0,
     eu = eumelanosome_mua_mm(wavelength_nm, allow_extrapolation)
     pheo = pheomelanosome_mua_mm(wavelength_nm, allow_extrapolation) if p > 0.0 else 0.0
     return (1.0 - p) * eu + p * pheo
+
+
+#: Water volume fraction of the bloodless skin whose absorption Jacques (1998) reports; an
+#: ASSUMPTION (typical dermis, Jacques 2013 Table 3 row 8: 65 %) used to refer the baseline to the
+#: non-water part of the tissue.
+BLOODLESS_SKIN_WATER_FRACTION = 0.65
+
+
+@functools.cache
+def _baseline_parameters() -> dict[str, float]:
+    model = row("melanin_absorption_models", "model_id", "jacques1998_baseline_bloodless_skin")
+    return {k.strip(): float(v) for k, v in (item.split("=") for item in str(model["parameters"]).split(";"))}
+
+
+def matrix_mua_mm(wavelength_nm: ArrayLike, allow_extrapolation: bool = False) -> np.ndarray:
+    """μa (mm⁻¹) of the tissue matrix (proteins, cells: what is neither blood, water, lipid nor
+    melanin), per unit volume of matrix.
+
+    Jacques (1998, OMLC "Skin optics") gives bloodless skin μa = A + B exp(−(λ − C)/D) cm⁻¹ with
+    A 0.244, B 85.3, C 154, D 66.2 (350–1100 nm; a secondary but consistent source, see
+    data/SOURCES.md). A smooth curve without water bands, it is taken here as the absorption of
+    that skin's non-water part, so per unit matrix volume it is divided by
+    1 − `BLOODLESS_SKIN_WATER_FRACTION`. Above 1100 nm the exponential term is below 1e-6 mm⁻¹ and
+    the constant A is kept: an extrapolation (collagen absorption beyond 1100 nm, e.g. Sekar 2017,
+    is not in the data).
+    """
+    wavelength = check_wavelength_nm(wavelength_nm, allow_extrapolation)
+    p = _baseline_parameters()
+    skin_cm = p["A"] + p["B"] * np.exp(-(wavelength - p["C"]) / p["D"])
+    return skin_cm / 10.0 / (1.0 - BLOODLESS_SKIN_WATER_FRACTION)

@@ -29,7 +29,9 @@ class Tissue:
     - `blood_fraction` B: volume fraction of whole blood (150 g/L haemoglobin, its water included);
       `saturation` S: its oxygen saturation.
     - `water_fraction` W (water outside the blood), `fat_fraction` F, `melanin_fraction` M
-      (melanosomes): volume fractions; B + W + F + M <= 1.
+      (melanosomes), `matrix_fraction` X (proteins and cells, absorbing as
+      `spectra.matrix_mua_mm`): volume fractions; B + W + F + M + X <= 1. X = None (the
+      default) means "the rest": 1 − B − W − F − M (see `matrix_volume_fraction`).
     - `musp500_mm` a′ (μs′ at 500 nm, mm⁻¹), `f_rayleigh`, `b_mie`: Jacques 2013 eq. (2);
       `g`: anisotropy, so μs = μs′ / (1 − g).
     - `n`: a constant refractive index (float) or a model id of `materials.refractive.MODELS`.
@@ -49,6 +51,7 @@ class Tissue:
     n: float | str
     pheomelanin_ratio: float = 0.0
     scattering_model: str = "jacques2013"
+    matrix_fraction: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -60,6 +63,8 @@ class Tissue:
         if volume > 1.0 + 1e-9:
             raise ValueError("blood_fraction + water_fraction + fat_fraction + melanin_fraction must "
                              f"be <= 1 (the blood's own water is inside blood_fraction), got {volume:g}")
+        if self.matrix_fraction is not None:
+            _check_range("matrix_fraction", self.matrix_fraction, 0.0, 1.0 - volume)
         _check_range("musp500_mm", self.musp500_mm, 0.0, 100.0, unit=" mm^-1")
         _check_range("b_mie", self.b_mie, 0.0, 5.0)
         if isinstance(self.g, bool) or not isinstance(self.g, Real) or not 0.0 <= self.g < 1.0:
@@ -72,6 +77,14 @@ class Tissue:
         if self.scattering_model not in SCATTERING_MODELS:
             raise ValueError(f"scattering_model must be one of {SCATTERING_MODELS}, "
                              f"got {self.scattering_model!r}")
+
+    @property
+    def matrix_volume_fraction(self) -> float:
+        """X: `matrix_fraction`, or all that is not blood, water, lipid or melanin when it is None."""
+        if self.matrix_fraction is not None:
+            return self.matrix_fraction
+        rest = 1.0 - (self.blood_fraction + self.water_fraction + self.fat_fraction + self.melanin_fraction)
+        return max(0.0, rest)
 
     @property
     def total_water_fraction(self) -> float:
@@ -142,6 +155,7 @@ def tissue(name: str) -> Tissue:
     composition = dict(blood_fraction=c["B"], saturation=c["S"],
                        water_fraction=round(c["W"] - c["B"] * BLOOD_WATER_FRACTION, 12),
                        fat_fraction=c["F"], melanin_fraction=c["M"])
+
     if recipe.scattering_model == "bosschaart2014":
         mus, g = whole_blood_scattering(500.0, c["S"])
         scattering = dict(musp500_mm=round(float(mus * (1.0 - g)), 12), f_rayleigh=0.0, b_mie=0.0,

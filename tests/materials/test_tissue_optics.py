@@ -83,10 +83,25 @@ def test_tissue_absorption_is_the_volume_weighted_chromophore_sum():
                     pheomelanin_ratio=0.25)
     wavelength = np.array([520.0, 940.0, 1210.0, 1450.0])
     expected = (0.1 * spectra.blood_mua_mm(wavelength, 0.6) + 0.5 * spectra.water_mua_mm(wavelength)
-                + 0.2 * spectra.lipid_mua_mm(wavelength) + 0.05 * spectra.melanosome_mua_mm(wavelength, 0.25))
+                + 0.2 * spectra.lipid_mua_mm(wavelength) + 0.05 * spectra.melanosome_mua_mm(wavelength, 0.25)
+                + 0.15 * spectra.matrix_mua_mm(wavelength))  # the rest (15 %) is tissue matrix
     props = optical_properties(sample, wavelength)
+    assert sample.matrix_volume_fraction == pytest.approx(0.15, abs=1e-12)
     assert props.mua_mm == pytest.approx(expected, rel=1e-12)
     assert np.all(props.n == 1.4) and np.all(props.g == 0.9)
+    without_matrix = dataclasses.replace(sample, matrix_fraction=0.0)
+    assert optical_properties(without_matrix, wavelength).mua_mm == pytest.approx(
+        expected - 0.15 * spectra.matrix_mua_mm(wavelength), rel=1e-12)
+
+
+def test_dermis_absorption_in_the_nir_window_is_in_the_in_vivo_range():
+    """Without a matrix (protein) term the dermis absorbed 0.003 /mm at 800 nm, ~10x below in vivo
+    reports (~0.02-0.04 /mm); with Jacques' bloodless-skin baseline it lies in that range and below
+    Salomatina's ex vivo value (0.12 /mm)."""
+    mua = optical_properties(tissue("dermis"), 800.0).mua_mm
+    assert 0.02 <= mua <= 0.04
+    assert spectra.matrix_mua_mm(800.0) * (1 - spectra.BLOODLESS_SKIN_WATER_FRACTION) == pytest.approx(
+        0.1 * (0.244 + 85.3 * np.exp(-(800.0 - 154.0) / 66.2)), rel=1e-12)
 
 
 def test_venous_blood_scattering_is_bosschaart_and_agrees_with_the_literature_column():

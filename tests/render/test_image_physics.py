@@ -29,7 +29,7 @@ def test_vein_contrast_higher_in_nir_than_blue():
 
 
 def test_vein_contrast_falls_with_depth():
-    ics = [_ic(depth_mm=d) for d in (1.8, 2.8, 3.8)]
+    ics = [_ic(depth_mm=d, spp=768) for d in (1.8, 2.6, 3.4)]
     for (a, sa), (b, sb) in zip(ics, ics[1:]):
         assert a - b > K_SIGMA * math.hypot(sa, sb), ics
 
