@@ -71,8 +71,8 @@ def skin_bias_mm(tissue):
 
 
 def test_skin_depth_is_biased_deeper_the_less_the_tissue_absorbs():
-    low, low_se = skin_bias_mm({})  # the default forearm tissue at 850 nm (dermis μa ≈ 0.004 /mm)
-    blood = {"blood_fraction": 0.05}  # ten times the dermal default: μa × 5-15 in dermis and fat
+    low, low_se = skin_bias_mm({})  # the default forearm tissue at 850 nm (dermis μa ≈ 0.03 /mm)
+    blood = {"blood_fraction": 0.15}  # 75 times the dermal default: μa × ~3 in dermis and fat
     high, high_se = skin_bias_mm({"dermis": blood, "subcutaneous_fat": blood})
     print(f"\nTOF skin bias at 850 nm, 1 m: default tissue {low:.2f} ± {low_se:.2f} mm, "
           f"blood-rich dermis/fat {high:.2f} ± {high_se:.2f} mm")
