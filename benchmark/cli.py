@@ -16,7 +16,10 @@ SUBCOMMAND_MODULES = (
     "render.cli",
     "render.dataset.cli",
     "detectors.cli",
+    "detectors.geometry.cli",
     "benchmark.bench_cli",
+    "benchmark.studies.cli",
+    "benchmark.papers.cli",
     "device.cli",
 )
 

@@ -2,11 +2,11 @@
 # veins of different depth and diameter, one 160 x 128 px camera and two 940 nm LED arrays.
 # Everything here is a design choice for a fast, well-posed benchmark, not a measured subject.
 name: bench-small
-description: 40 x 40 mm forearm patch, three veins (depth 1.9-3.6 mm, diameter 1-2.5 mm), one SWIR camera ROI, 940 nm LEDs.
+description: 30 x 60 mm forearm patch on a table, three veins (depth 1.9-3.6 mm, diameter 1-2.5 mm), one SWIR camera ROI, 940 nm LEDs.
 site:
   kind: planar
   region: forearm_anterior
-  size_mm: [40.0, 40.0]
+  size_mm: [30.0, 60.0]     # narrower than the field of view (32 mm): the table shows at both sides, as in paper 1
 demographics:
   fitzpatrick: 3
   bmi: 25.0          # subcutaneous fat from BMI (materials model): 5.0 mm, below 1.27 mm of skin;
