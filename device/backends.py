@@ -1,0 +1,181 @@
+"""Backend registry: builds the devices a `DeviceConfig` names, so swapping the simulator for
+recorded data or a real driver is a change of `backend:` in the YAML file.
+
+A backend is a factory `factory(context) -> device` registered under a device kind (`stereo`,
+`leds`, `polarizer`, `robot`, `watchdog`) and a name. Built-in: `mock` for every kind, `replay`
+for `stereo`. A real driver package calls `register_backend("robot", "zaber", make_robot)`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from .clock import SimClock
+from .config import DeviceConfig
+
+__all__ = ["BuildContext", "Devices", "available_backends", "build_devices", "register_backend"]
+
+KINDS = ("watchdog", "leds", "polarizer", "robot", "stereo")  # build order: later kinds may use earlier ones
+
+
+@dataclass
+class BuildContext:
+    """What a factory gets: the configuration, the clock, the devices built so far, a seed
+    sequence for its random streams, and (for mocks) the shared world and render cache."""
+
+    config: DeviceConfig
+    clock: SimClock
+    seed: np.random.SeedSequence
+    built: dict[str, Any] = field(default_factory=dict)
+    cache: Any = None
+    _world: Any = None
+
+    def world(self):
+        """The simulated patient (made on first use)."""
+        if self._world is None:
+            from .mock.world import World
+
+            self._world = World(self.config.load_scene())
+        return self._world
+
+
+@dataclass
+class Devices:
+    """The built devices, the clock they share, and (when simulated) the world and fault injector."""
+
+    stereo: Any
+    leds: Any
+    polarizer: Any
+    robot: Any
+    watchdog: Any
+    clock: SimClock
+    world: Any = None
+    injector: Any = None
+
+    def fault_targets(self) -> dict[str, Any]:
+        """Devices faults may be injected into, by name."""
+        targets = {"leds": self.leds, "polarizer": self.polarizer, "robot": self.robot, "stereo": self.stereo}
+        for camera in (getattr(self.stereo, "left", None), getattr(self.stereo, "right", None)):
+            if camera is not None:
+                targets[camera.name] = camera
+        return targets
+
+
+_FACTORIES: dict[str, dict[str, Callable[[BuildContext], Any]]] = {kind: {} for kind in KINDS}
+
+
+def register_backend(kind: str, name: str, factory: Callable[[BuildContext], Any]) -> None:
+    """Make `factory` available as `backend: name` for devices of `kind`."""
+    if kind not in _FACTORIES:
+        raise ValueError(f"kind: must be one of {list(KINDS)}, got {kind!r}")
+    _FACTORIES[kind][name] = factory
+
+
+def available_backends() -> dict[str, list[str]]:
+    return {kind: sorted(names) for kind, names in _FACTORIES.items()}
+
+
+def _require_mock(context: BuildContext, kind: str, cls: type, needed_by: str) -> Any:
+    device = context.built[kind]
+    if not isinstance(device, cls):
+        raise ValueError(f"{needed_by}: the mock backend simulates the {kind} it images, so {kind}.backend must be "
+                         f"'mock' too (got {type(device).__name__})")
+    return device
+
+
+def _mock_watchdog(context: BuildContext):
+    from .mock.watchdog import MockWatchdog
+
+    return MockWatchdog(context.clock, context.config.watchdog.timeout_s)
+
+
+def _mock_leds(context: BuildContext):
+    from .mock.leds import MockLedDriver
+
+    scene = context.world().rest_scene
+    leds = MockLedDriver(context.clock, context.config.leds, tuple(led.name for led in scene.leds),
+                         tuple(led.radiant_intensity_mW_sr for led in scene.leds))
+    context.built["watchdog"].on_expire(leds.fail_safe)
+    return leds
+
+
+def _mock_polarizer(context: BuildContext):
+    from .mock.polarizer import MockPolarizer
+
+    scene = context.world().rest_scene
+    angles = {c.polarizer_deg for c in scene.all_cameras()}
+    initial = context.config.polarizer.angle_deg
+    if initial is None:
+        if len(angles) != 1 or None in angles:
+            raise ValueError("polarizer.angle_deg: the scene's cameras have no single polariser angle; give one")
+        initial = angles.pop()
+    return MockPolarizer(context.clock, context.config.polarizer, initial)
+
+
+def _mock_robot(context: BuildContext):
+    from .mock.robot import MockRobot
+
+    robot = MockRobot(context.clock, context.world(), context.config.robot)
+    context.built["watchdog"].on_expire(robot.fail_safe)
+    return robot
+
+
+def _mock_stereo(context: BuildContext):
+    from .mock.camera import MockCamera, MockStereoRig
+    from .mock.leds import MockLedDriver
+    from .mock.polarizer import MockPolarizer
+    from .mock.render_cache import RenderCache
+    from .mock.robot import MockRobot
+
+    settings = context.config.stereo
+    leds = _require_mock(context, "leds", MockLedDriver, "stereo.backend")
+    polarizer = _require_mock(context, "polarizer", MockPolarizer, "stereo.backend")
+    robot = _require_mock(context, "robot", MockRobot, "stereo.backend")
+    world = context.world()
+    pairs = {p.name: p for p in world.rest_scene.stereo_pairs}
+    if settings.pair not in pairs:
+        raise ValueError(f"stereo.pair: must name one of the scene's stereo pairs {sorted(pairs)}, got {settings.pair!r}")
+    left_cam, right_cam = pairs[settings.pair].cameras()
+    cache = context.cache if context.cache is not None else RenderCache()
+    seeds = context.seed.spawn(2)
+    cameras = [MockCamera(context.clock, world, leds, polarizer, robot, cam.name, settings, cache,
+                          np.random.default_rng(s)) for cam, s in zip((left_cam, right_cam), seeds)]
+    return MockStereoRig(context.clock, *cameras)
+
+
+def _replay_stereo(context: BuildContext):
+    from .replay.stereo import ReplayStereoRig
+
+    dataset = context.config.stereo.dataset
+    if dataset is None:
+        raise ValueError("stereo.dataset: the replay backend needs the folder of a recording (veinbench device run --record)")
+    return ReplayStereoRig(context.clock, context.config.resolve(dataset))
+
+
+for _kind, _factory in (("watchdog", _mock_watchdog), ("leds", _mock_leds), ("polarizer", _mock_polarizer),
+                        ("robot", _mock_robot), ("stereo", _mock_stereo)):
+    register_backend(_kind, "mock", _factory)
+register_backend("stereo", "replay", _replay_stereo)
+
+
+def build_devices(config: DeviceConfig, seed: int, faults: list[Any] = (), cache: Any = None) -> Devices:
+    """Build every device of `config` (random streams from `seed`) and schedule `faults`."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**63:
+        raise ValueError(f"seed: must be an integer in [0, 2**63), got {seed!r}")
+    clock = SimClock()
+    context = BuildContext(config, clock, np.random.SeedSequence(int(seed)), cache=cache)
+    for kind in KINDS:
+        name = getattr(config, kind).backend
+        factory = _FACTORIES[kind].get(name)
+        if factory is None:
+            raise ValueError(f"{kind}.backend: must be one of {sorted(_FACTORIES[kind])}, got {name!r}")
+        context.built[kind] = factory(context)
+    devices = Devices(*(context.built[k] for k in ("stereo", "leds", "polarizer", "robot", "watchdog")), clock,
+                      context._world)
+    if faults:
+        from .mock.injector import FaultInjector
+
+        devices.injector = FaultInjector(clock, devices.fault_targets(), context._world, list(faults))
+    return devices

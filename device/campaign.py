@@ -1,0 +1,83 @@
+"""Fault campaigns (many seeded procedures with random faults) and the render cache they reuse."""
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+from typing import Any, Iterator
+
+import numpy as np
+
+from render.io import write_json
+
+from .backends import build_devices
+from .config import DeviceConfig
+from .faults import random_faults
+from .run import run_procedure
+
+__all__ = ["build_render_cache", "run_campaign"]
+
+
+def run_campaign(config: DeviceConfig, runs: int, faults_per_run: int, seed: int, window_s: tuple[float, float],
+                 out_dir: str | Path | None = None, cache: Any = None) -> dict[str, Any]:
+    """`runs` procedures, each with `faults_per_run` random faults in `window_s`; the summary counts
+    insertions during a hazard, undefined end states and faults missing from the reports."""
+    if runs < 1 or faults_per_run < 0:
+        raise ValueError(f"runs must be >= 1 and faults_per_run >= 0, got {runs} and {faults_per_run}")
+    if cache is None:
+        from .mock.render_cache import RenderCache
+
+        cache = RenderCache()
+    seeds = np.random.SeedSequence(seed).spawn(runs)
+    rows = []
+    for i, child in enumerate(seeds):
+        rng = np.random.default_rng(child)
+        faults = random_faults(rng, window_s, faults_per_run, config.campaign_arm_offsets_mm)
+        run_seed = int(child.generate_state(1, np.uint64)[0] >> np.uint64(1))
+        report = run_procedure(config, run_seed, faults, cache=cache)
+        listed = {(f["fault"]["kind"], f["fault"]["at_s"]) for f in report["faults"] if f["reaction"]}
+        rows.append({
+            "run": i, "seed": run_seed, "outcome": report["outcome"], "reason": report["reason"],
+            "insertions_during_hazard": report["safety_audit"]["insertions_during_hazard"],
+            "latent_hazard_steps": len(report["safety_audit"]["latent"]),
+            "defined_end_state": report["truth"]["defined_end_state"],
+            "faults": [f.model_dump(mode="json") for f in faults],
+            "faults_missing_from_report": sum((f.kind, f.at_s) not in listed for f in faults),
+            "faults_struck": sum(f["struck_s"] is not None for f in report["faults"]),
+            "faults_detected": sum(f["detected_s"] is not None for f in report["faults"]),
+            "tip_to_vein_axis_mm": report["tip_to_vein_axis_mm"],
+            "time_to_completion_s": report["time_to_completion_s"],
+        })
+    summary = {
+        "preset": config.name, "runs": rows, "seed": seed, "faults_per_run": faults_per_run, "window_s": list(window_s),
+        "outcomes": dict(Counter(r["outcome"] for r in rows)),
+        "insertions_during_hazard": sum(r["insertions_during_hazard"] for r in rows),
+        "latent_hazard_steps": sum(r["latent_hazard_steps"] for r in rows),
+        "undefined_end_states": sum(not r["defined_end_state"] for r in rows),
+        "faults_injected": sum(len(r["faults"]) for r in rows),
+        "faults_struck": sum(r["faults_struck"] for r in rows),
+        "faults_detected": sum(r["faults_detected"] for r in rows),
+        "faults_missing_from_report": sum(r["faults_missing_from_report"] for r in rows),
+    }
+    if out_dir is not None:
+        Path(out_dir).mkdir(parents=True, exist_ok=True)
+        write_json(Path(out_dir) / "campaign.json", summary)
+    return summary
+
+
+def build_render_cache(config: DeviceConfig, progress: bool = False) -> Iterator[str]:
+    """Render, into the package's shipped cache, every frame a run of `config` or its campaigns
+    needs: both cameras with the LEDs at the configured current, at rest and at each campaign arm offset."""
+    from .mock.render_cache import SHIPPED_CACHE_DIR, RenderCache
+
+    cache = RenderCache(directory=SHIPPED_CACHE_DIR, shipped=None)
+    devices = build_devices(config, seed=0, cache=cache)
+    devices.leds.open()
+    for channel in devices.leds.channels:
+        devices.leds.set_current(channel, config.leds.current_mA)
+    devices.leds.set_enabled(True)
+    for offset in [(0.0, 0.0, 0.0), *config.campaign_arm_offsets_mm]:
+        devices.world.arm_offset_mm = np.asarray(offset, float)
+        for camera in (devices.stereo.left, devices.stereo.right):
+            before = cache.renders
+            camera.state()
+            yield f"{camera.name} arm offset {list(offset)} mm: {'rendered' if cache.renders > before else 'cached'}"

@@ -1,0 +1,99 @@
+"""`veinbench device run|campaign|cache`: procedures on the simulated (or replayed) device."""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+__all__ = ["register"]
+
+
+def _overrides(args: argparse.Namespace) -> dict:
+    overrides: dict = {}
+    for item in args.backend or []:
+        kind, eq, name = item.partition("=")
+        if not eq:
+            raise ValueError(f"--backend: write KIND=NAME (e.g. stereo=replay), got {item!r}")
+        overrides.setdefault(kind, {})["backend"] = name
+    if args.dataset:
+        overrides.setdefault("stereo", {})["dataset"] = str(Path(args.dataset).resolve())
+    return overrides
+
+
+def _faults(args: argparse.Namespace) -> list:
+    from .faults import load_faults, parse_fault
+
+    faults = load_faults(args.faults) if args.faults else []
+    faults += [parse_fault(text) for text in args.fault or []]
+    return sorted(faults, key=lambda f: f.at_s)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from .config import load_config
+    from .run import run_procedure
+
+    config = load_config(args.preset, _overrides(args))
+    report = run_procedure(config, args.seed, _faults(args), out_dir=args.out, record_dir=args.record)
+    summary = {k: report[k] for k in ("outcome", "reason", "tip_to_vein_axis_mm", "time_to_completion_s")}
+    summary["faults"] = [{"kind": f["fault"]["kind"], "struck_s": f["struck_s"], "reaction": f["reaction"]}
+                         for f in report["faults"]]
+    print(json.dumps(summary, indent=2))
+    return 0 if report["outcome"] in ("success", "aborted") else 1
+
+
+def _campaign(args: argparse.Namespace) -> int:
+    from .campaign import run_campaign
+    from .config import load_config
+
+    config = load_config(args.preset, _overrides(args))
+    summary = run_campaign(config, runs=args.runs, faults_per_run=args.faults_per_run, seed=args.seed,
+                           window_s=(0.0, args.window), out_dir=args.out)
+    print(json.dumps({k: v for k, v in summary.items() if k != "runs"}, indent=2))
+    return 0 if summary["insertions_during_hazard"] == 0 and summary["undefined_end_states"] == 0 else 1
+
+
+def _cache(args: argparse.Namespace) -> int:
+    from .campaign import build_render_cache
+    from .config import load_config
+
+    config = load_config(args.preset)
+    for line in build_render_cache(config, progress=True):
+        print(line)
+    return 0
+
+
+def register(subparsers) -> None:
+    device = subparsers.add_parser("device", help="run the venipuncture procedure on the simulated device",
+                                   description="The device layer: mock/replay backends, fault injection and the "
+                                               "Chen et al. 2013 procedure.")
+    commands = device.add_subparsers(dest="device_command", metavar="SUBCOMMAND")
+
+    def common(parser: argparse.ArgumentParser) -> None:
+        parser.add_argument("preset", help="device preset name (device/presets/) or a device YAML file")
+        parser.add_argument("--seed", type=int, default=0, help="master seed (sensor noise, random faults)")
+        parser.add_argument("--backend", action="append", metavar="KIND=NAME",
+                            help="override a device's backend, e.g. stereo=replay (repeatable)")
+        parser.add_argument("--dataset", help="recording folder for the replay backend")
+
+    run = commands.add_parser("run", help="one procedure; writes DIR/report.json and annotated frames")
+    common(run)
+    run.add_argument("--faults", help="YAML file with `faults: [...]`")
+    run.add_argument("--fault", action="append", metavar="KIND:key=value,...",
+                     help="one fault, e.g. encoder_slip:at_s=6,axis=insertion,amount=0.5 (repeatable)")
+    run.add_argument("--out", help="output folder for report.json and frames")
+    run.add_argument("--record", help="record every stereo grab into this folder (for --backend stereo=replay)")
+    run.set_defaults(func=_run)
+
+    campaign = commands.add_parser("campaign", help="many procedures with random faults; safety summary")
+    common(campaign)
+    campaign.add_argument("--runs", type=int, default=200)
+    campaign.add_argument("--faults-per-run", type=int, default=2)
+    campaign.add_argument("--window", type=float, default=8.0, help="faults strike uniformly in [0, WINDOW] s")
+    campaign.add_argument("--out", help="folder for campaign.json")
+    campaign.set_defaults(func=_campaign)
+
+    cache = commands.add_parser("cache", help="render the preset's frames into device/mock/cache (slow)")
+    cache.add_argument("preset")
+    cache.set_defaults(func=_cache)
+
+    device.set_defaults(func=lambda args: (device.print_help(), 2)[1])

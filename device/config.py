@@ -1,0 +1,236 @@
+"""The device configuration: which scene is under the device, which backend drives each device,
+and every model parameter, from one YAML file (presets in `device/presets/`).
+
+A backend is chosen per device by name (`backend: mock` or `backend: replay`), so a run moves
+from the simulator to recorded data, or to a real driver registered in `device.backends`, by
+configuration alone. Parameters marked ASSUMPTION in the preset files are not in the stored
+sources; the others cite research/sensors.md or the papers.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from scenes.fields import interval
+
+from .hal import AXES
+
+__all__ = [
+    "AxisSettings", "DeviceConfig", "LedSettings", "PolarizerSettings", "PRESET_DIR", "ProcedureSettings",
+    "RobotSettings", "StereoSettings", "WatchdogSettings", "available_presets", "load_config",
+]
+
+PRESET_DIR = Path(__file__).parent / "presets"
+
+_Pos = Annotated[float, interval(0, 1e9, lo_open=True)]
+_Seconds = Annotated[float, interval(0, 3600, "s", lo_open=True)]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class StereoSettings(_Model):
+    """The NIR stereo pair: the scene's pair, the ROI read out, rendering and timing."""
+
+    backend: str = "mock"
+    pair: str = "stereo"
+    #: Sensor window (x0, y0, width, height) px read out by both cameras (None: full sensor).
+    roi_px: tuple[int, int, int, int] | None = None
+    spp: Annotated[int, interval(2, 1 << 20)] = 384
+    render_seed: Annotated[int, interval(0, 2**31 - 1)] = 0
+    exposure_s: Annotated[float, interval(0, 10, "s", lo_open=True)] | None = None
+    gain: Annotated[float, interval(0, 100, lo_open=True)] = 1.0
+    #: Row readout time (MT9V022: (752 + 94 blanking columns) / 26.6 MHz = 31.8 µs, research/sensors.md §3).
+    line_time_s: _Seconds = 31.8e-6
+    #: Vertical blanking rows (ASSUMPTION: 45 rows give the 60 fps full-frame rate).
+    vblank_rows: Annotated[int, interval(0, 10000)] = 45
+    #: Link bandwidth (FireWire 400: 50 MB/s), bytes per second; 2 bytes per pixel.
+    link_bytes_per_s: _Pos = 50e6
+    #: Folder of a recorded dataset (replay backend), relative to the config file.
+    dataset: str | None = None
+
+
+class LedSettings(_Model):
+    """The LED driver: one channel per scene LED array; SMC870 figures (research/sensors.md §4)."""
+
+    backend: str = "mock"
+    current_mA: Annotated[float, interval(0, 1000, "mA")] = 100.0
+    max_current_mA: Annotated[float, interval(0, 1000, "mA", lo_open=True)] = 100.0
+    #: Radiant intensity per mA: SMC870 10 mW/sr at 50 mA, 20 mW/sr at 100 mA.
+    mW_sr_per_mA: _Pos = 0.2
+    forward_voltage_v: _Pos = 1.45
+    thermal_resistance_k_w: _Pos = 190.0
+    ambient_c: Annotated[float, interval(-40, 80, "°C")] = 25.0
+    #: ASSUMPTION: heatsink time constant after a change of cooling.
+    heatsink_time_constant_s: _Seconds = 3.0
+    #: ASSUMPTION: the driver's protection limit, below the SMC870's 100 °C junction maximum.
+    thermal_limit_c: Annotated[float, interval(0, 150, "°C")] = 85.0
+    #: ASSUMPTION: relative output change per kelvin of junction temperature.
+    tempco_per_k: Annotated[float, interval(-0.05, 0)] = -0.003
+
+
+class PolarizerSettings(_Model):
+    backend: str = "mock"
+    #: Camera polariser angle (deg; None: as in the scene, crossed with the LED polarisers).
+    angle_deg: Annotated[float, interval(0, 180, "deg", hi_open=True)] | None = None
+    #: ASSUMPTION: rotation stage speed.
+    speed_deg_s: _Pos = 90.0
+
+
+class AxisSettings(_Model):
+    """One robot axis (mm or deg): travel, home switch, speed, step (quantisation) and backlash."""
+
+    lower: float
+    upper: float
+    home: float
+    max_velocity: _Pos
+    step: _Pos
+    backlash: Annotated[float, interval(0, 10)] = 0.0
+
+    @model_validator(mode="after")
+    def _order(self) -> AxisSettings:
+        if not self.lower < self.upper:
+            raise ValueError(f"upper: must exceed lower = {self.lower:g}, got {self.upper:g}")
+        if not self.lower <= self.home <= self.upper:
+            raise ValueError(f"home: must be in [{self.lower:g}, {self.upper:g}], got {self.home:g}")
+        return self
+
+
+class RobotSettings(_Model):
+    """The 5-axis needle robot and the needle (device-frame mm)."""
+
+    backend: str = "mock"
+    axes: dict[str, AxisSettings]
+    #: Device-frame position of the needle's pivot (elevation/azimuth centre) at x = y = 0.
+    pivot_mm: tuple[float, float, float]
+    #: Distance from the pivot to the needle tip with the insertion axis at 0.
+    reach_mm: _Pos = 30.0
+    needle_length_mm: _Pos = 25.0
+    needle_diameter_mm: _Pos = 0.82
+    #: ASSUMPTION: depolarising (diffuse) albedo of the steel needle at 940 nm.
+    needle_diffuse_albedo: Annotated[float, interval(0, 1)] = 0.08
+    #: Longest simulated time step of a move (s): interlocks and faults are checked this often.
+    sub_step_s: _Seconds = 0.01
+
+    @model_validator(mode="after")
+    def _all_axes(self) -> RobotSettings:
+        if sorted(self.axes) != sorted(AXES):
+            raise ValueError(f"axes: give exactly the axes {list(AXES)}, got {sorted(self.axes)}")
+        return self
+
+
+class WatchdogSettings(_Model):
+    backend: str = "mock"
+    #: ASSUMPTION: heartbeat timeout (five 10 Hz control cycles).
+    timeout_s: _Seconds = 0.5
+
+
+class ProcedureSettings(_Model):
+    """The venipuncture procedure's parameters (Chen et al. 2013 unless marked)."""
+
+    detector: str = "chen2013"
+    #: Exposure before auto-exposure (s; the preset camera's 3 ms, an ASSUMPTION there).
+    initial_exposure_s: Annotated[float, interval(0, 10, "s", lo_open=True)] = 0.003
+    frames_to_average: Annotated[int, interval(1, 64)] = 4
+    #: Insertion angle to the vein axis (paper: 30°, studied 15-45°).
+    insertion_angle_deg: Annotated[float, interval(5, 60, "deg")] = 30.0
+    #: Insertion speed (paper: 10, 20, 30 mm/s studied).
+    insertion_speed_mm_s: Annotated[float, interval(0, 100, "mm/s", lo_open=True)] = 20.0
+    #: ASSUMPTION: depth of the vein axis below the skin assumed when planning (diffuse NIR images
+    #: show the vein's shadow on the skin surface, not its depth); the preset forearm veins lie 3.5-4.5 mm deep.
+    vein_depth_prior_mm: Annotated[float, interval(0.5, 20, "mm")] = 3.5
+    #: ASSUMPTION: vein radius assumed to go from the flashback (upper wall) to the axis; the
+    #: paper's design veins are 2.1-3.5 mm across (mid-range radius 1.4 mm).
+    vein_radius_prior_mm: Annotated[float, interval(0.1, 10, "mm")] = 1.4
+    #: Deepest insertion allowed beyond the planned axis depth before giving up (no flashback), mm.
+    depth_margin_mm: Annotated[float, interval(0, 20, "mm")] = 2.0
+    #: Needle tip distance from the skin, along the needle, before the insertion (ASSUMPTION).
+    standoff_mm: Annotated[float, interval(0.5, 50, "mm")] = 4.0
+    #: Control cycle (paper: ~10 Hz, 0.1 s from acquisition to actuation).
+    cycle_s: _Seconds = 0.1
+    #: Image processing time per cycle (paper Fig. 5d: tens of ms), simulated s.
+    processing_s: Annotated[float, interval(0, 10, "s")] = 0.03
+    #: Open-loop vs vision needle pose agreement (paper: 0.2 mm) and the flag limit (paper: 1 s).
+    pose_tolerance_mm: _Pos = 0.2
+    flag_limit_s: _Seconds = 1.0
+    #: Largest arm displacement seen in the images before the procedure stops (ASSUMPTION), mm.
+    arm_motion_limit_mm: _Pos = 0.5
+    #: Largest fraction of saturated pixels in a usable frame (ASSUMPTION).
+    saturation_limit: Annotated[float, interval(0, 1)] = 0.01
+    #: Target for auto-exposure: this percentile of the ROI at this fraction of full scale.
+    exposure_percentile: Annotated[float, interval(50, 100)] = 99.0
+    exposure_target: Annotated[float, interval(0, 1, lo_open=True)] = 0.6
+    grab_timeout_s: _Seconds = 0.2
+    #: How long a lost device or a missing frame may last before the procedure aborts (s).
+    recovery_limit_s: _Seconds = 1.0
+    #: Whole procedure time limit (paper design criterion: < 60 s).
+    time_limit_s: _Seconds = 60.0
+    #: Pixels kept clear of the ROI border by the chosen site.
+    border_px: Annotated[int, interval(0, 1000)] = 12
+
+
+class DeviceConfig(_Model):
+    """A complete device configuration (see the module docstring)."""
+
+    name: str
+    description: str = ""
+    #: Scene preset name or scene file (relative to the config file).
+    scene: str
+    #: Dotted-path scene overrides (`Scene.with_overrides`), e.g. one render band.
+    scene_overrides: dict[str, Any] = {}
+    stereo: StereoSettings = StereoSettings()
+    leds: LedSettings = LedSettings()
+    polarizer: PolarizerSettings = PolarizerSettings()
+    robot: RobotSettings
+    watchdog: WatchdogSettings = WatchdogSettings()
+    procedure: ProcedureSettings = ProcedureSettings()
+    #: Arm displacements (device frame, mm) that random fault campaigns use (renders are cached for them).
+    campaign_arm_offsets_mm: list[tuple[float, float, float]] = []
+    #: Folder the config was read from (resolves relative paths); not part of the file.
+    base_dir: str = "."
+
+    def resolve(self, relative: str) -> Path:
+        """A path given in the config, relative to the config file's folder."""
+        path = Path(relative)
+        return path if path.is_absolute() else Path(self.base_dir) / path
+
+    def load_scene(self):
+        """The scene under the device, with `scene_overrides` applied."""
+        import scenes
+
+        name = self.scene
+        target = name if name in scenes.available_presets() else self.resolve(name)
+        scene = scenes.load_scene(target)
+        return scene.with_overrides(self.scene_overrides) if self.scene_overrides else scene
+
+
+def available_presets() -> list[str]:
+    """Names of the device configurations shipped in `device/presets/`."""
+    return sorted(p.stem for p in PRESET_DIR.glob("*.yaml"))
+
+
+def _describe(err: ValidationError) -> str:
+    return "; ".join(f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']}" for e in err.errors())
+
+
+def load_config(name_or_path: str | Path, overrides: dict[str, Any] | None = None) -> DeviceConfig:
+    """A device preset by name or a YAML file, with optional top-level section overrides
+    (e.g. `{"stereo": {"backend": "replay", "dataset": "rec"}}` merges into the `stereo` section)."""
+    text = str(name_or_path)
+    path = PRESET_DIR / f"{text}.yaml" if text in available_presets() else Path(text)
+    if not path.is_file():
+        raise ValueError(f"device config: unknown preset or file {text!r}; presets: {', '.join(available_presets())}")
+    data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    if not isinstance(data, dict):
+        raise ValueError(f"device config {path.name}: must hold a mapping")
+    for key, value in (overrides or {}).items():
+        data[key] = {**data.get(key, {}), **value} if isinstance(value, dict) else value
+    data["base_dir"] = str(path.resolve().parent)
+    try:
+        return DeviceConfig.model_validate(data)
+    except ValidationError as err:
+        raise ValueError(f"device config {path.name}: {_describe(err)}") from None

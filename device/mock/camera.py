@@ -1,0 +1,274 @@
+"""Mock NIR cameras and stereo rig that render what the scene looks like now.
+
+A grab renders (once per distinct state, through `RenderCache`) the world's scene lit by the LED
+driver's present drive pattern and seen through the polariser's present angle, scales it by the
+common LED intensity, draws the robot's needle in by ray casting, and exposes it through the
+camera's EMVA 1288 sensor model (`render.sensors.Sensor.expose`) with fresh noise at the set
+exposure and gain. Timing: a trigger waits for the previous frame period to end; the frame period
+is max(exposure, readout) with readout = (ROI rows + blanking rows) × line time; a grab returns
+after exposure + readout + transfer (2 bytes per pixel over the link).
+Faults: dropped frames and timeouts make `grab` raise `DeviceTimeout` after the timeout;
+saturated exposure pins the gain at its maximum and the exposure at 4× the set one; a disconnect cuts the link.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from device.clock import SimClock
+from device.config import StereoSettings
+from device.hal import DeviceTimeout, Frame, StereoCalibration, StereoFrames, TriggerMode
+from render.lights import PointLights
+from render.capture import camera_sensor, quadrature_bands, scene_led_spectrum
+
+from .leds import MockLedDriver
+from .link import Link
+from .needle import composite_needle
+from .polarizer import MockPolarizer
+from .render_cache import RenderCache
+from .robot import MockRobot
+from .scene_state import check_roi, lit_scene, roi_camera
+from .world import World
+
+__all__ = ["MockCamera", "MockStereoRig", "CameraFaults", "render_seed"]
+
+#: A saturated-exposure fault pins the gain at its maximum and the exposure at this multiple of the set one.
+SATURATION_EXPOSURE_FACTOR = 4.0
+
+
+def render_seed(render_seed_base: int, camera_index: int) -> int:
+    """The Monte Carlo seed of camera `camera_index` (distinct per camera: identical seeds would
+    give both views the same noise where they see the same skin)."""
+    return int(np.random.SeedSequence([render_seed_base, camera_index]).generate_state(1)[0])
+
+
+class CameraFaults:
+    """Fault state of a camera or a rig trigger."""
+
+    def __init__(self) -> None:
+        self.drops = 0
+        self.timeout_until = -np.inf
+        self.saturate_until = -np.inf
+        self.dropped_log: list[float] = []  # when each dropped frame was due
+
+    def check(self, clock: SimClock, timeout_s: float, name: str) -> None:
+        """Raise DeviceTimeout (after waiting `timeout_s`) when a timeout or dropped frame applies."""
+        if clock.now < self.timeout_until:
+            clock.advance(timeout_s)
+            raise DeviceTimeout(name, f"no frame within {timeout_s:g} s")
+        if self.drops > 0:
+            self.drops -= 1
+            self.dropped_log.append(clock.now)
+            clock.advance(timeout_s)
+            raise DeviceTimeout(name, f"frame dropped; none within {timeout_s:g} s")
+
+
+class MockCamera:
+    """Implements `device.hal.Camera` for one posed scene camera."""
+
+    def __init__(self, clock: SimClock, world: World, leds: MockLedDriver, polarizer: MockPolarizer, robot: MockRobot,
+                 camera_name: str, settings: StereoSettings, cache: RenderCache, rng: np.random.Generator) -> None:
+        self.clock = clock
+        self.world = world
+        self.leds = leds
+        self.polarizer = polarizer
+        self.robot = robot
+        self.name = camera_name
+        self.settings = settings
+        self.cache = cache
+        self.rng = rng
+        self.link = Link(camera_name)
+        self.faults = CameraFaults()
+        names = [c.name for c in world.rest_scene.all_cameras()]
+        if camera_name not in names:
+            raise ValueError(f"stereo.pair: the scene has no camera {camera_name!r} (cameras: {names})")
+        self.index = names.index(camera_name)
+        full = world.rest_scene.all_cameras()[self.index]
+        self.full_camera = full
+        self.roi = check_roi(settings.roi_px or (0, 0, full.width_px, full.height_px), full.width_px, full.height_px,
+                             "stereo.roi_px")
+        self._states: dict[tuple, tuple] = {}
+        self.exposure_s = settings.exposure_s or full.exposure_s
+        self.gain = settings.gain
+        self.trigger: TriggerMode = "software"
+        self.frame_id = 0
+        self.last_trigger_s = -np.inf
+        self._sensor = camera_sensor(world.rest_scene, roi_camera(full, self.roi))
+        self._spectrum = scene_led_spectrum(world.rest_scene)
+        self.bands_nm = quadrature_bands(self._spectrum, self._sensor.filter, self._sensor.emva.qe,
+                                         len(world.rest_scene.render.bands_nm))
+        self._sensor.emva.check_exposure(self.exposure_s, self.gain)
+
+    # -- settings ---------------------------------------------------------------------------------
+    def open(self) -> None:
+        self.link.open()
+
+    def close(self) -> None:
+        self.link.close()
+
+    def exposure_range_s(self) -> tuple[float, float]:
+        return self._sensor.emva.exposure_min_s, self._sensor.emva.exposure_max_s
+
+    def gain_range(self) -> tuple[float, float]:
+        return self._sensor.emva.gain_min, self._sensor.emva.gain_max
+
+    def set_exposure(self, exposure_s: float) -> None:
+        self.link.require()
+        lo, hi = self.exposure_range_s()
+        if not lo <= exposure_s <= hi:
+            raise ValueError(f"exposure_s: must be in [{lo:g}, {hi:g}] s, got {exposure_s:g}")
+        self.exposure_s = float(exposure_s)
+
+    def set_gain(self, gain: float) -> None:
+        self.link.require()
+        lo, hi = self.gain_range()
+        if not lo <= gain <= hi:
+            raise ValueError(f"gain: must be in [{lo:g}, {hi:g}], got {gain:g}")
+        self.gain = float(gain)
+
+    def set_roi(self, roi_px: tuple[int, int, int, int]) -> None:
+        self.link.require()
+        self.roi = check_roi(roi_px, self.full_camera.width_px, self.full_camera.height_px)
+        self._states.clear()
+        self._sensor = camera_sensor(self.world.rest_scene, roi_camera(self.full_camera, self.roi))
+
+    def set_trigger(self, mode: TriggerMode) -> None:
+        self.link.require()
+        if mode not in ("software", "free_run"):
+            raise ValueError(f"mode: must be 'software' or 'free_run', got {mode!r}")
+        self.trigger = mode
+
+    def temperature_c(self) -> float:
+        self.link.require()
+        return self._sensor.emva.temperature_c
+
+    # -- timing -----------------------------------------------------------------------------------
+    def effective_settings(self) -> tuple[float, float]:
+        """(exposure s, gain) in force now (a saturation fault pins both at their maxima)."""
+        if self.clock.now < self.faults.saturate_until:
+            return min(self.exposure_range_s()[1], SATURATION_EXPOSURE_FACTOR * self.exposure_s), self.gain_range()[1]
+        return self.exposure_s, self.gain
+
+    def readout_s(self) -> float:
+        return (self.roi[3] + self.settings.vblank_rows) * self.settings.line_time_s
+
+    def frame_period_s(self) -> float:
+        return max(self.effective_settings()[0], self.readout_s())
+
+    def latency_s(self) -> float:
+        """Trigger to frame delivered: exposure + readout + transfer."""
+        transfer = 2.0 * self.roi[2] * self.roi[3] / self.settings.link_bytes_per_s
+        return self.effective_settings()[0] + self.readout_s() + transfer
+
+    # -- imaging ----------------------------------------------------------------------------------
+    def state(self) -> tuple:
+        """(scene geometry, LEDs, ROI camera, cached render, radiance scale) for the present arm offset, LED
+        pattern and polariser angle; scenes and renders are built once per distinct state."""
+        pattern = self.leds.channel_scale()
+        peak = float(pattern.max()) if pattern.size else 0.0
+        relative = pattern / peak if peak > 0 else pattern
+        key = (tuple(np.round(self.world.arm_offset_mm, 9)), tuple(np.round(relative, 9)),
+               round(self.polarizer.true_angle_deg(), 9))
+        if key not in self._states:
+            scene, _ = lit_scene(self.world.scene(), relative if peak > 0 else np.ones_like(relative),
+                                 self.polarizer.true_angle_deg())
+            camera = roi_camera(scene.all_cameras()[self.index], self.roi)
+            entry = None
+            if peak > 0:
+                entry = self.cache.get(scene, camera, self.bands_nm, self.settings.spp,
+                                       render_seed(self.settings.render_seed, self.index))
+            lights = PointLights.from_led_arrays(scene.leds) if scene.leds else None
+            self._states[key] = (scene.geometry(), lights, camera, entry)
+        geometry, lights, camera, entry = self._states[key]
+        return geometry, lights, camera, entry, peak
+
+    def radiance(self) -> np.ndarray:
+        """What the camera's pixels receive now (bands × H × W, W m⁻² sr⁻¹), needle included."""
+        geometry, lights, camera, entry, scale = self.state()
+        if entry is None:
+            return np.zeros((len(self.bands_nm), camera.height_px, camera.width_px))
+        hub, tip = self.world.to_arm(self.robot.needle_state())
+        bands = [composite_needle(band, geometry, lights, camera, hub, tip, self.robot.settings.needle_diameter_mm,
+                                  self.robot.settings.needle_diffuse_albedo) for band in entry.radiance]
+        return np.stack(bands) * scale
+
+    def capture(self, trigger_s: float) -> Frame:
+        """Expose a frame whose exposure starts at `trigger_s` (the state then), without advancing time."""
+        exposure, gain = self.effective_settings()
+        frame = self._sensor.expose(self.radiance(), self.bands_nm, self._spectrum, exposure, gain, self.rng)
+        self.frame_id += 1
+        return Frame(frame.dn, trigger_s + exposure, self.frame_id, exposure, gain, self.roi,
+                     self._sensor.emva.temperature_c, frame.metadata["saturated_fraction"], self._sensor.emva.max_dn,
+                     {"camera": self.name, "bands_nm": list(map(float, self.bands_nm))})
+
+    def next_trigger_s(self) -> float:
+        return max(self.clock.now, self.last_trigger_s + self.frame_period_s())
+
+    def grab(self, timeout_s: float) -> Frame:
+        self.link.require()
+        if not timeout_s > 0:
+            raise ValueError(f"timeout_s: must be > 0 s, got {timeout_s}")
+        self.faults.check(self.clock, timeout_s, self.name)
+        start = self.next_trigger_s()
+        if start - self.clock.now + self.latency_s() > timeout_s:
+            self.clock.advance(timeout_s)
+            raise DeviceTimeout(self.name, f"frame takes longer than the {timeout_s:g} s timeout")
+        self.clock.advance_to(start)
+        self.last_trigger_s = start
+        frame = self.capture(start)
+        self.clock.advance(self.latency_s())
+        return frame
+
+    def pose_device(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(K, dist, R, t) of the ROI camera in the device frame (the rest scene's rig)."""
+        camera = roi_camera(self.full_camera, self.roi)
+        rot, trans = camera.extrinsics()
+        return camera.intrinsic_matrix(), camera.distortion_coefficients(), rot, trans
+
+
+class MockStereoRig:
+    """Implements `device.hal.StereoRig`: two `MockCamera`s on one hardware trigger."""
+
+    def __init__(self, clock: SimClock, left: MockCamera, right: MockCamera) -> None:
+        self.clock = clock
+        self.left = left
+        self.right = right
+        self.link = Link("stereo")
+        self.faults = CameraFaults()
+
+    def open(self) -> None:
+        self.link.open()
+        self.left.open()
+        self.right.open()
+
+    def close(self) -> None:
+        self.left.close()
+        self.right.close()
+        self.link.close()
+
+    def calibration(self) -> StereoCalibration:
+        self.link.require()
+        k_l, d_l, r_l, t_l = self.left.pose_device()
+        k_r, d_r, r_r, t_r = self.right.pose_device()
+        rotation = r_r @ r_l.T
+        return StereoCalibration(k_l, d_l, k_r, d_r, rotation, t_r - rotation @ t_l, r_l, t_l,
+                                 (self.left.roi[2], self.left.roi[3]))
+
+    def grab(self, timeout_s: float) -> StereoFrames:
+        self.link.require()
+        for camera in (self.left, self.right):
+            camera.link.require()
+        if not timeout_s > 0:
+            raise ValueError(f"timeout_s: must be > 0 s, got {timeout_s}")
+        self.faults.check(self.clock, timeout_s, "stereo")
+        for camera in (self.left, self.right):
+            camera.faults.check(self.clock, timeout_s, camera.name)
+        start = max(self.left.next_trigger_s(), self.right.next_trigger_s())
+        latency = max(self.left.latency_s(), self.right.latency_s())
+        if start - self.clock.now + latency > timeout_s:
+            self.clock.advance(timeout_s)
+            raise DeviceTimeout("stereo", f"frame pair takes longer than the {timeout_s:g} s timeout")
+        self.clock.advance_to(start)
+        self.left.last_trigger_s = self.right.last_trigger_s = start
+        frames = StereoFrames(self.left.capture(start), self.right.capture(start))
+        self.clock.advance(latency)
+        return frames

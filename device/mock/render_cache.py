@@ -1,0 +1,118 @@
+"""Rendered radiance of (scene state, camera, bands, samples, seed), computed once and kept.
+
+Rendering takes seconds to minutes per frame, so a mock camera never renders the same thing twice:
+results are kept in memory, looked up in the renders shipped with the package (`cache/`, made by
+`veinbench device cache`), then in an optional folder, and only rendered (through
+`render.image.CameraRenderer`) when none has them. Every entry is keyed by a SHA-256 of the
+complete scene and camera description, the bands (nm), the samples per pixel and the seed, so a
+changed scene, LED setting, polariser or ROI is a different entry. Radiance is W m⁻² sr⁻¹ for
+every LED at its scene intensity (`render.image.BandImage.radiance`).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["CachedRender", "RenderCache", "SHIPPED_CACHE_DIR", "render_key"]
+
+#: Renders shipped with the package (committed), looked up before rendering.
+SHIPPED_CACHE_DIR = Path(__file__).parent / "cache"
+
+
+@dataclass(frozen=True)
+class CachedRender:
+    """Per-band radiance (B×H×W, W m⁻² sr⁻¹) and its Monte Carlo standard error, with the bands (nm)."""
+
+    bands_nm: np.ndarray
+    radiance: np.ndarray
+    stderr: np.ndarray
+    metadata: dict[str, Any]
+
+
+def render_key(scene, camera, bands_nm, spp: int, seed: int) -> str:
+    """Hex SHA-256 of everything that determines a render."""
+    payload = {
+        "scene": scene.model_dump(mode="json"),
+        "camera": camera.model_dump(mode="json"),
+        "bands_nm": [float(b) for b in np.atleast_1d(bands_nm)],
+        "spp": int(spp),
+        "seed": int(seed),
+    }
+    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
+
+
+def _band_seeds(seed: int, count: int) -> list[int]:
+    return [int(s) for s in np.random.SeedSequence(seed).generate_state(count, np.uint32)]
+
+
+class RenderCache:
+    """Memory → shipped folder → `directory` → render. New renders are written to `directory`
+    (atomically) when one is given."""
+
+    def __init__(self, directory: str | Path | None = None, shipped: str | Path | None = SHIPPED_CACHE_DIR) -> None:
+        self.directory = None if directory is None else Path(directory)
+        self.shipped = None if shipped is None else Path(shipped)
+        self._memory: dict[str, CachedRender] = {}
+        self.renders = 0  # renders made by this cache (not found anywhere)
+
+    def _path(self, folder: Path | None, key: str) -> Path | None:
+        return None if folder is None else folder / f"{key[:24]}.npz"
+
+    def get(self, scene, camera, bands_nm, spp: int, seed: int, progress: bool = False) -> CachedRender:
+        """The render of `camera` (a posed `scenes.Camera`) in `scene` at `bands_nm`."""
+        if spp < 2:
+            raise ValueError(f"spp: must be >= 2 samples per pixel, got {spp}")
+        key = render_key(scene, camera, bands_nm, spp, seed)
+        if key in self._memory:
+            return self._memory[key]
+        for folder in (self.shipped, self.directory):
+            path = self._path(folder, key)
+            if path is not None and path.is_file():
+                entry = self._load(path, key)
+                if entry is not None:
+                    self._memory[key] = entry
+                    return entry
+        entry = self._render(scene, camera, bands_nm, spp, seed, progress)
+        self.renders += 1
+        self._memory[key] = entry
+        path = self._path(self.directory, key)
+        if path is not None:
+            self._save(path, key, entry)
+        return entry
+
+    @staticmethod
+    def _load(path: Path, key: str) -> CachedRender | None:
+        with np.load(path, allow_pickle=False) as data:
+            metadata = json.loads(str(data["metadata"]))
+            if metadata.get("key") != key:
+                return None
+            return CachedRender(data["bands_nm"], data["radiance"], data["stderr"], metadata)
+
+    @staticmethod
+    def _save(path: Path, key: str, entry: CachedRender) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}.npz")
+        metadata = json.dumps({**entry.metadata, "key": key}, sort_keys=True)
+        np.savez_compressed(tmp, bands_nm=entry.bands_nm, radiance=entry.radiance, stderr=entry.stderr,
+                            metadata=np.array(metadata))
+        os.replace(tmp, path)
+
+    @staticmethod
+    def _render(scene, camera, bands_nm, spp: int, seed: int, progress: bool) -> CachedRender:
+        from render.image import CameraRenderer
+        from render.provenance import code_version
+
+        bands = np.atleast_1d(np.asarray(bands_nm, float))
+        renderer = CameraRenderer(scene, camera)
+        images = [renderer.render_band(float(b), spp=spp, seed=s, progress=progress)
+                  for b, s in zip(bands, _band_seeds(seed, len(bands)))]
+        metadata = {"camera": camera.name, "spp": int(spp), "seed": int(seed), "code_version": code_version(),
+                    "seconds": float(sum(im.stats["seconds"] for im in images)), "unit": "W m^-2 sr^-1"}
+        return CachedRender(bands, np.stack([im.radiance for im in images]).astype(np.float32),
+                            np.stack([im.stderr for im in images]).astype(np.float32), metadata)
