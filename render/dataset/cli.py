@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 
 import yaml
@@ -45,7 +46,12 @@ def register(subparsers) -> None:
     ver.set_defaults(func=_verify)
 
 
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
 def _generate(args: argparse.Namespace) -> int:
+    """Generate; SIGTERM (e.g. from a batch scheduler) stops as cleanly as Ctrl-C."""
     from .generate import generate
 
     defaults = recipe(args.preset)
@@ -55,6 +61,7 @@ def _generate(args: argparse.Namespace) -> int:
         raise ValueError(f"samples: give --samples N (>= 1); preset {args.preset!r} has no default count")
     overrides = dict(defaults.overrides) if defaults else {}
     overrides.update(args.overrides)
+    previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         summary = generate(args.out, preset=args.preset, samples=samples, seed=args.seed,
                            vary="" if vary.strip().lower() == "none" else vary, overrides=overrides,
@@ -63,6 +70,8 @@ def _generate(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         print("interrupted: finished samples are kept; rerun the same command to resume", file=sys.stderr)
         return 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     print(f"{summary.out}: {summary.ok} samples ok, {summary.skipped} skipped, {summary.rendered} rendered by this "
           f"run in {summary.seconds:.1f} s; dataset hash {summary.hash}")
     return 0

@@ -99,7 +99,11 @@ def decode_ply(data: bytes) -> dict[str, np.ndarray]:
     if "format binary_little_endian 1.0" not in lines:
         raise ValueError("PLY: only binary_little_endian 1.0 files are read")
     count = next(int(line.split()[2]) for line in lines if line.startswith("element vertex"))
-    fields = [(line.split()[2], "<" + _PLY_DTYPES[line.split()[1]]) for line in lines if line.startswith("property")]
+    kinds = [line.split()[1:3] for line in lines if line.startswith("property")]
+    unknown = sorted({kind for kind, _ in kinds} - set(_PLY_DTYPES))
+    if unknown:
+        raise ValueError(f"PLY: property types {unknown} are not read (allowed: {sorted(_PLY_DTYPES)})")
+    fields = [(name, "<" + _PLY_DTYPES[kind]) for kind, name in kinds]
     body = data[end + len(b"end_header\n"):]
     table = np.frombuffer(body, dtype=fields, count=count)
     return {name: table[name].copy() for name, _ in fields}

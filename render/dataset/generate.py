@@ -73,6 +73,8 @@ def generate(out: str | os.PathLike, *, preset: str, samples: int, seed: int, va
     if not isinstance(samples, int) or samples < 1:
         raise ValueError(f"samples: must be an integer >= 1, got {samples!r}")
     sample_seed(seed, 0)  # checks the master seed
+    if scheduler is None and (not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
     ranges = parse_vary(vary) if isinstance(vary, str) else tuple(sorted(vary, key=lambda r: r.name))
     overrides = dict(overrides or {})
     base = load_scene(preset)

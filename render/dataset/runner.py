@@ -2,7 +2,8 @@
 they finish.
 
 The local pool uses the `spawn` start method (Dr.Jit/LLVM is not fork-safe) and workers that ignore
-SIGINT, so Ctrl-C reaches only the parent, which then terminates the workers. With Dask every task
+SIGINT and SIGTERM, so Ctrl-C (or a job scheduler's SIGTERM to the process group) reaches only the
+parent, which then kills the workers; nothing is written by workers, so no sample is half-written. With Dask every task
 is one future; workers should run one thread each (`dask worker --nthreads 1`), since a sample's
 renderer already limits Dr.Jit to one thread (see `task.py`).
 """
@@ -17,17 +18,18 @@ from typing import Any
 __all__ = ["run_local", "run_dask"]
 
 
-def _ignore_sigint() -> None:
+def _ignore_interrupts() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
-def _terminate(executor: ProcessPoolExecutor) -> None:
-    """Stop the workers now (Python >= 3.14 has `terminate_workers`; before, the process table)."""
-    if hasattr(executor, "terminate_workers"):
-        executor.terminate_workers()
+def _kill(executor: ProcessPoolExecutor) -> None:
+    """Stop the workers now (Python >= 3.14 has `kill_workers`; before, through the process table)."""
+    if hasattr(executor, "kill_workers"):
+        executor.kill_workers()
         return
     for process in list((getattr(executor, "_processes", None) or {}).values()):
-        process.terminate()
+        process.kill()
     executor.shutdown(wait=True, cancel_futures=True)
 
 
@@ -39,7 +41,7 @@ def run_local(fn: Callable[[Any], Any], tasks: Iterable[Any], workers: int) -> I
         raise ValueError(f"workers: must be an integer >= 1, got {workers!r}")
     pending_tasks = iter(tasks)
     executor = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                                   initializer=_ignore_sigint)
+                                   initializer=_ignore_interrupts)
     running: set = set()
     finished = False
     try:
@@ -59,7 +61,7 @@ def run_local(fn: Callable[[Any], Any], tasks: Iterable[Any], workers: int) -> I
         if finished:
             executor.shutdown(wait=True)
         else:
-            _terminate(executor)
+            _kill(executor)
 
 
 def run_dask(fn: Callable[[Any], Any], tasks: Iterable[Any], scheduler: Any, key: Callable[[Any], str]) -> Iterator[Any]:

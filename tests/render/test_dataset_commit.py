@@ -21,9 +21,10 @@ def record(i, status="ok"):
                   reason=None if status == "ok" else "veins[0]: outside the fat", info={"render_s": 0.1 * i})
 
 
-@pytest.fixture(params=["local", "memory"])
+@pytest.fixture(params=["local", "file-url", "memory"])
 def store(request, tmp_path):
-    url = str(tmp_path / "ds") if request.param == "local" else f"memory://veinbench-test-{uuid.uuid4().hex}"
+    url = {"local": str(tmp_path / "ds"), "file-url": (tmp_path / "ds").as_uri(),
+           "memory": f"memory://veinbench-test-{uuid.uuid4().hex}"}[request.param]
     s = Store(url)
     s.makedirs()
     write_card(s, build_card({"master_seed": 0}, 3, {"name": "veinbench", "version": "0"}, {}))

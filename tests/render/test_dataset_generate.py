@@ -69,14 +69,17 @@ def reference(tmp_path_factory) -> Path:
 
 def test_interrupted_then_killed_run_resumes_to_identical_bytes(reference, tmp_path, capsys):
     out = tmp_path / "ds"
-    stopped = interrupt_after_lines(out, 1, signal.SIGINT)
-    assert stopped.returncode == 130 and "rerun the same command to resume" in stopped.stderr
-    assert not [p for p in out.iterdir() if p.name.startswith(".tmp-")]  # Ctrl-C leaves no half-written sample
-    first = manifest_lines(out)
-    killed = interrupt_after_lines(out, first + 1, signal.SIGKILL)
+    done = 0
+    for sig in (signal.SIGINT, signal.SIGTERM):  # Ctrl-C, a batch scheduler's stop
+        stopped = interrupt_after_lines(out, done + 1, sig)
+        assert stopped.returncode == 130 and "rerun the same command to resume" in stopped.stderr
+        assert not [p for p in out.iterdir() if p.name.startswith(".tmp-")]  # no half-written sample
+        assert manifest_lines(out) > done
+        done = manifest_lines(out)
+    killed = interrupt_after_lines(out, done + 1, signal.SIGKILL)
     assert killed.returncode == -signal.SIGKILL
     done = manifest_lines(out)
-    assert first < done < N, "the kill must land mid-run"
+    assert done < N, "the kill must land mid-run"
     assert main(["dataset", "verify", str(out)]) == 1
     assert f"{N - done} of {N} samples not generated yet" in capsys.readouterr().err
     resumed = subprocess.run(command(out), check=True, capture_output=True, text=True, timeout=300)
