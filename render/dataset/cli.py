@@ -11,11 +11,21 @@ from .card import DEFAULT_LICENCE
 from .recipes import recipe
 
 
+def _value(text: str) -> object:
+    """An int or float when the text is one (YAML 1.1 reads `1e-05` as a string), else YAML."""
+    for parse in (int, float):
+        try:
+            return parse(text)
+        except ValueError:
+            pass
+    return yaml.safe_load(text)
+
+
 def _assignment(text: str) -> tuple[str, object]:
     path, sep, value = text.partition("=")
     if not sep or not path.strip():
         raise argparse.ArgumentTypeError(f"--set: {text!r} must look like PATH=VALUE, e.g. render.spp=16")
-    return path.strip(), yaml.safe_load(value)
+    return path.strip(), _value(value.strip())
 
 
 def register(subparsers) -> None:

@@ -96,16 +96,18 @@ def generate(out: str | os.PathLike, *, preset: str, samples: int, seed: int, va
     if existing is not None:
         check_resumable(existing, settings)
     kept = recover(store)
-    beyond = sorted(r.id for r in kept.values() if r.index >= samples)
-    if beyond:
-        raise ValueError(f"samples: the folder already holds {beyond[-1]}; use --samples >= {max(r.index for r in kept.values()) + 1}")
+    highest = max((r.index for r in kept.values()), default=-1)
+    if highest >= samples:
+        raise ValueError(f"samples: the folder already holds sample {sample_id(highest)}; "
+                         f"use --samples >= {highest + 1}")
     generator = _generator()
     write_card(store, build_card(settings, samples, generator, LAYOUT))
     tasks = [SampleTask(index=i, id=sample_id(i), seed=sample_seed(seed, i), scene=scene_data, vary=ranges,
                         generator=generator)
              for i in range(samples) if sample_id(i) not in kept]
     if scheduler is not None:
-        results = run_dask(render_sample, tasks, scheduler, key=lambda t: f"veinbench-{settings['scene_sha256'][:12]}-{t.id}-{t.seed}")
+        prefix = f"veinbench-{settings['scene_sha256'][:12]}"
+        results = run_dask(render_sample, tasks, scheduler, key=lambda t: f"{prefix}-{t.id}-{t.seed}")
     else:
         results = run_local(render_sample, tasks, workers)
     records = dict(kept)

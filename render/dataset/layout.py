@@ -6,7 +6,8 @@
 <id>/<camera>/radiance.exr       float32 `radiance` (W m^-2 sr^-1, response-weighted over the bands)
                                  [+ `electrons_mean`, noise-free photo-electrons, for SWIR/NIR cameras]
 <id>/<camera>/truth.exr          float32 surface_depth_mm (camera z), vein_depth_mm (along the ray, skin to vein),
-                                 vein_centre_depth_mm, surface_point_mm.{X,Y,Z} (world), surface_normal.{X,Y,Z}; NaN off skin / vein
+                                 vein_centre_depth_mm, surface_point_mm.{X,Y,Z} (world), surface_normal.{X,Y,Z};
+                                 NaN off the skin / off the veins
 <id>/<camera>/roi.png            8-bit mask (255 where the pixel sees skin)
 <id>/<camera>/vein_id.png        uint16, 0 = no vein, k = the k-th vein of the scene (sample.json `veins`)
 <id>/<camera>/centrelines/<vein>.png   8-bit, 1 px wide projection of each vein's 3-D centreline
@@ -60,7 +61,8 @@ def camera_files(cam) -> dict[str, bytes]:
         FRAME: encode_png(np.asarray(cam.frame, np.uint16)),
         RADIANCE: encode_exr(radiance),
         TRUTH: encode_exr({"surface_depth_mm": t.surface_depth_mm, "vein_depth_mm": t.vein_depth_mm,
-                           "vein_centre_depth_mm": t.vein_centre_depth_mm, **_xyz("surface_point_mm", t.surface_point_mm),
+                           "vein_centre_depth_mm": t.vein_centre_depth_mm,
+                           **_xyz("surface_point_mm", t.surface_point_mm),
                            **_xyz("surface_normal", t.surface_normal)}),
         ROI: encode_mask(t.roi),
         VEIN_ID: encode_png(t.vein_id.astype(np.uint16)),

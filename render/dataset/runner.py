@@ -64,7 +64,8 @@ def run_local(fn: Callable[[Any], Any], tasks: Iterable[Any], workers: int) -> I
             _kill(executor)
 
 
-def run_dask(fn: Callable[[Any], Any], tasks: Iterable[Any], scheduler: Any, key: Callable[[Any], str]) -> Iterator[Any]:
+def run_dask(fn: Callable[[Any], Any], tasks: Iterable[Any], scheduler: Any,
+             key: Callable[[Any], str]) -> Iterator[Any]:
     """`fn(task)` for every task on the Dask cluster at `scheduler` (an address, or a
     `distributed.Client`), one future per task named `key(task)`, results in completion order."""
     from distributed import Client, as_completed

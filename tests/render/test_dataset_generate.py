@@ -185,3 +185,14 @@ def test_leaderboard_samples_carry_image_truth_and_strata(reference):
     assert first.meta["fitzpatrick"] == 3 and first.meta["bmi"] == 25.0 and first.meta["band_nm"] == 940.0
     with pytest.raises(ValueError, match="camera: 'tof' is not a camera of sample s000000"):
         dataset.to_leaderboard_samples(camera="tof")
+
+
+def test_a_rerun_with_other_settings_or_fewer_samples_is_refused(reference, tmp_path):
+    copy = tmp_path / "copy"
+    shutil.copytree(reference, copy)
+    with pytest.raises(ValueError, match="master_seed: the folder was generated with 5, this run asks for 6"):
+        rd.generate(copy, preset="bench-small", samples=N, seed=6, overrides=TINY)
+    fewer = rf"samples: the folder already holds sample s00000{N - 1}; use --samples >= {N}"
+    with pytest.raises(ValueError, match=fewer):
+        rd.generate(copy, preset="bench-small", samples=N - 2, seed=5, overrides=TINY)
+    assert file_hashes(copy) == file_hashes(reference)

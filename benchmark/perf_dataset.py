@@ -1,0 +1,258 @@
+"""Dataset generation throughput (issue #4, done-when): 1 vs 2 local workers, the bench-small set,
+and an estimate for one full-resolution SWIR + TOF + stereo sample.
+
+Run ``python -m benchmark.perf_dataset``; prints a table and writes ``results/perf_dataset.json`` and
+``results/perf_dataset.md``. Every worker renders with one Dr.Jit thread (bit-reproducible samples,
+see ``render/dataset/task.py``), so K workers use K cores.
+
+1. Scaling: the same 6-sample dataset (bench-small, 160 x 128 px, 8 spp, no variation) generated with
+   ``--workers 1`` and ``--workers 2``; the two datasets must have the same hash.
+2. bench-small: the recipe command ``veinbench dataset generate --preset bench-small --out DIR --seed 0
+   --workers 2`` (12 samples, 32 spp, Fitzpatrick I-VI, BMI 22-35, four bands).
+3. Full resolution: no preset has all three sensors, so the fernandez2017-forearm scene (636 x 508 SWIR,
+   176 x 144 TOF) gets chen2013-forearm-acf's 752 x 480 stereo pair, 64 spp, 3 bands. Rendering it once
+   takes hours on this machine, so it is captured at 1/4 of the resolution (each axis): once at 2 spp
+   (compiles the kernels), then at 4 and 8 spp with the kernels cached. Both have the same number of
+   render passes, so their difference gives the cost per camera path (a path's cost does not depend on
+   the resolution; passes of >= 80 k lanes are in the renderer's linear regime); the rest of the 4 spp
+   capture is charged to its passes (an upper bound: it includes the once-per-capture truth), and the
+   rest of the 2 spp capture is the one-off compilation. The model is extrapolated to the full-size
+   scene's paths (pixels x spp x bands) and passes (`render.image.pass_count`).
+
+1 and 2 workers are timed `SCALING_REPEATS` times, alternating; the speed-up uses the fastest run of
+each (the least disturbed by other users of the machine).
+
+`--parts` reruns some parts and keeps the others of an existing JSON report.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import tempfile
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+import render.dataset as rd
+from render.dataset.recipes import recipe
+from scenes import Scene, load_scene
+
+RESULTS = Path(__file__).resolve().parent.parent / "results"
+SCALING = {"preset": "bench-small", "samples": 6, "seed": 3, "vary": "",
+           "overrides": {"render.spp": 8, "cameras[0].exposure_s": 1e-5}}
+SCALING_REPEATS = 2
+TARGET_SPEEDUP = 1.7
+TARGET_BENCH_S = 600.0
+FULL_SCALE = 0.25
+FULL_WARMUP_SPP = 2
+FULL_SPP = (4, 8)
+PARTS = ("scaling", "bench_small", "full_resolution")
+
+
+def _children_cpu_s() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def _timed_generate(out: Path, **kwargs) -> dict:
+    load = os.getloadavg()[0]
+    cpu = _children_cpu_s()
+    start = time.perf_counter()
+    summary = rd.generate(out, **kwargs)
+    seconds = time.perf_counter() - start
+    problems = rd.verify(out)
+    render_s = sorted(r.info["render_s"] for r in rd.open(out).records if r.status == "ok")
+    return {"seconds": round(seconds, 1), "worker_cpu_s": round(_children_cpu_s() - cpu, 1), "ok": summary.ok,
+            "skipped": summary.skipped, "hash": summary.hash, "verify_problems": len(problems),
+            "median_sample_render_s": round(render_s[len(render_s) // 2], 1), "load_average_before": round(load, 2),
+            "load_average_after": round(os.getloadavg()[0], 2)}
+
+
+def full_resolution_scene(scale: float = 1.0, spp: int = 64) -> Scene:
+    """fernandez2017-forearm with chen2013-forearm-acf's stereo pair, every camera scaled by `scale`
+    per axis (same field of view), at `spp` samples per pixel."""
+    data = load_scene("fernandez2017-forearm").model_dump(mode="json")
+    data["stereo_pairs"] = load_scene("chen2013-forearm-acf").model_dump(mode="json")["stereo_pairs"]
+    data["name"] = "swir-tof-stereo"
+    data["render"]["spp"] = spp
+    for cam in data["cameras"] + [pair["camera"] for pair in data["stereo_pairs"]]:
+        width, height = round(cam["width_px"] * scale), round(cam["height_px"] * scale)
+        sx, sy = width / cam["width_px"], height / cam["height_px"]
+        cam.update(width_px=width, height_px=height, fx=cam["fx"] * sx, fy=cam["fy"] * sy,
+                   cx=(cam["cx"] + 0.5) * sx - 0.5, cy=(cam["cy"] + 0.5) * sy - 0.5)
+    return Scene.from_data(data)
+
+
+def camera_paths(scene: Scene) -> int:
+    """Camera paths of one capture: pixels x spp x bands over every camera."""
+    pixels = sum(c.width_px * c.height_px for c in scene.all_cameras())
+    return pixels * scene.render.spp * len(scene.render.bands_nm)
+
+
+def render_passes(scene: Scene) -> int:
+    """Render passes of one capture (every camera, every band)."""
+    from render.image import pass_count
+
+    per_band = sum(pass_count(scene.render.spp, c.width_px * c.height_px) for c in scene.all_cameras())
+    return per_band * len(scene.render.bands_nm)
+
+
+def full_resolution_estimate() -> dict:
+    """Capture the reduced scene in this process with one Dr.Jit thread (as a worker does), at
+    `FULL_WARMUP_SPP` (compiling) and then at each of `FULL_SPP`; extrapolate (module docstring)."""
+    from render.backend import dr
+    from render.capture import capture
+    from render.dataset.task import DRJIT_THREADS
+
+    dr.set_thread_count(DRJIT_THREADS)
+    points = []
+    for spp in (FULL_WARMUP_SPP, *FULL_SPP):
+        scene = full_resolution_scene(FULL_SCALE, spp)
+        start = time.perf_counter()
+        result = capture(scene, 1)
+        points.append({"spp": spp, "paths": camera_paths(scene), "passes": render_passes(scene),
+                       "seconds": round(time.perf_counter() - start, 1),
+                       "interactions": int(result.stats["interactions"]),
+                       "cameras": {c.name: [c.width_px, c.height_px] for c in scene.all_cameras()},
+                       "load_average": round(os.getloadavg()[0], 2)})
+    warm, first, second = points
+    if first["passes"] != second["passes"]:
+        raise ValueError(f"FULL_SPP: {FULL_SPP} must give the same number of passes at scale {FULL_SCALE}")
+    per_path = (second["seconds"] - first["seconds"]) / (second["paths"] - first["paths"])
+    per_pass = max(0.0, first["seconds"] - per_path * first["paths"]) / first["passes"]
+    compile_s = max(0.0, warm["seconds"] - per_path * warm["paths"] - per_pass * warm["passes"])
+    full = full_resolution_scene()
+    seconds = compile_s + per_pass * render_passes(full) + per_path * camera_paths(full)
+    return {"measured": points, "compile_s": round(compile_s, 1), "s_per_pass": round(per_pass, 2),
+            "full_passes": render_passes(full), "us_per_path": round(1e6 * per_path, 2),
+            "interactions_per_path": round(points[-1]["interactions"] / points[-1]["paths"], 1),
+            "full_paths": camera_paths(full),
+            "full_cameras": {c.name: [c.width_px, c.height_px] for c in full.all_cameras()},
+            "full_spp": full.render.spp, "full_bands_nm": full.render.bands_nm,
+            "estimated_sample_s": round(seconds), "samples_per_hour_1_worker": round(3600 / seconds, 3),
+            "samples_per_hour_2_workers": round(2 * 3600 / seconds, 3)}
+
+
+def run(parts: tuple[str, ...], previous: dict | None = None) -> dict:
+    """Measure `parts` (of `PARTS`); the other parts are copied from `previous`."""
+    report = dict(previous or {})
+    report.update(created_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+                  machine={"platform": platform.platform(), "cores": os.cpu_count()})
+    bench = recipe("bench-small")
+    with tempfile.TemporaryDirectory(prefix="veinbench-perf-") as scratch:
+        root = Path(scratch)
+        if "scaling" in parts:
+            runs = {1: [], 2: []}
+            for repeat in range(SCALING_REPEATS):
+                for k in (1, 2):
+                    runs[k].append(_timed_generate(root / f"w{k}-{repeat}", **SCALING, workers=k))
+            best = {k: min(r["seconds"] for r in runs[k]) for k in runs}
+            hashes = {r["hash"] for rs in runs.values() for r in rs}
+            report["scaling"] = {"dataset": SCALING, "workers_1": runs[1], "workers_2": runs[2],
+                                 "speedup": round(best[1] / best[2], 2), "same_hash": len(hashes) == 1,
+                                 "target": TARGET_SPEEDUP}
+        if "bench_small" in parts:
+            small = _timed_generate(root / "bench-small", preset="bench-small", samples=bench.samples, seed=0,
+                                    vary=bench.vary, overrides=bench.overrides, workers=2)
+            report["bench_small"] = {
+                "command": "veinbench dataset generate --preset bench-small --out DIR --seed 0 --workers 2",
+                "recipe": {"samples": bench.samples, "vary": bench.vary, "overrides": bench.overrides},
+                **small, "samples_per_hour": round(3600 * small["ok"] / small["seconds"], 1),
+                "target_s": TARGET_BENCH_S}
+    if "full_resolution" in parts:
+        report["full_resolution"] = full_resolution_estimate()
+    for part in parts:
+        report[part]["measured_utc"] = report["created_utc"]
+    return report
+
+
+def to_markdown(report: dict) -> str:
+    sc, bs = report["scaling"], report["bench_small"]
+    d = sc["dataset"]
+    lines = [
+        "# Dataset generation throughput (`python -m benchmark.perf_dataset`)",
+        "",
+        f"{report['machine']['platform']}, {report['machine']['cores']} cores; one Dr.Jit thread per worker. The "
+        "machine is shared with other engineers, so each part gives its time (UTC) and the load average (1 min) "
+        "around each run.",
+        "",
+        f"## 1 vs 2 local workers ({d['preset']}, {d['samples']} samples, {d['overrides']['render.spp']} spp, "
+        f"no variation; {sc['measured_utc']})",
+        "",
+        "| workers | wall (s) | worker CPU (s) | median render per sample (s) | load before/after |",
+        "|---:|---:|---:|---:|---|",
+    ]
+    for k in (1, 2):
+        lines += [f"| {k} | {r['seconds']} | {r['worker_cpu_s']} | {r['median_sample_render_s']} | "
+                  f"{r['load_average_before']}/{r['load_average_after']} |" for r in sc[f"workers_{k}"]]
+    lines += [
+        "",
+        f"Speed-up (fastest of each) **{sc['speedup']}x** (target >= {sc['target']}x); every run gave the same "
+        f"dataset hash: {sc['same_hash']}.",
+        "",
+        f"## bench-small ({bs['measured_utc']})",
+        "",
+        f"`{bs['command']}` ({bs['recipe']['samples']} samples, vary `{bs['recipe']['vary']}`, overrides "
+        f"`{bs['recipe']['overrides']}`): **{bs['seconds']} s** (target < {bs['target_s']:.0f} s), "
+        f"{bs['ok']} ok / {bs['skipped']} skipped, verify problems {bs['verify_problems']}, median render "
+        f"{bs['median_sample_render_s']} s per sample, **{bs['samples_per_hour']} samples/hour**, load "
+        f"{bs['load_average_before']}/{bs['load_average_after']}. Dataset hash `{bs['hash']}`.",
+        "",
+    ]
+    full = report.get("full_resolution")
+    if full:
+        cams = ", ".join(f"{n} {w}x{h}" for n, (w, h) in full["full_cameras"].items())
+        measured = "; ".join(f"{p['spp']} spp: {p['paths']} paths, {p['interactions']:.3g} interactions in "
+                             f"{p['seconds']} s (load {p['load_average']})" for p in full["measured"])
+        lines += [
+            f"## One full-resolution SWIR + TOF + stereo sample (estimate; {full['measured_utc']})",
+            "",
+            f"Cameras {cams}, {full['full_spp']} spp, bands {full['full_bands_nm']} nm: "
+            f"{full['full_paths']:.3g} camera paths. "
+            f"Measured at 1/4 resolution per axis: {measured}. Model: {full['compile_s']} s once (kernel compilation) "
+            f"+ {full['s_per_pass']} s per render pass ({full['full_passes']} at full size) + {full['us_per_path']} us "
+            f"per path ({full['interactions_per_path']} interactions per path), so one sample takes "
+            f"**~{full['estimated_sample_s'] / 3600:.1f} h** on one core: **{full['samples_per_hour_1_worker']} "
+            "samples/hour with 1 worker, "
+            f"{full['samples_per_hour_2_workers']} with 2**.",
+            "",
+        ]
+    return "\n".join(lines)
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    temporary = path.with_name(path.name + ".tmp")
+    temporary.write_text(text, encoding="utf-8")
+    os.replace(temporary, path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out-dir", type=Path, default=RESULTS, help="where the JSON and Markdown go")
+    parser.add_argument("--parts", default=",".join(PARTS),
+                        help=f"comma-separated parts to measure (default all: {','.join(PARTS)}); the others are "
+                             "kept from the existing JSON report")
+    args = parser.parse_args(argv)
+    parts = tuple(p.strip() for p in args.parts.split(",") if p.strip())
+    unknown = sorted(set(parts) - set(PARTS))
+    if unknown or not parts:
+        raise ValueError(f"--parts: unknown {unknown}; choose from {', '.join(PARTS)}")
+    json_path = args.out_dir / "perf_dataset.json"
+    previous = json.loads(json_path.read_text()) if json_path.exists() else None
+    report = run(parts, previous)
+    args.out_dir.mkdir(parents=True, exist_ok=True)
+    _write_atomically(json_path, json.dumps(report, indent=2) + "\n")
+    if all(part in report for part in PARTS):
+        markdown = to_markdown(report)
+        print(markdown)
+        _write_atomically(args.out_dir / "perf_dataset.md", markdown)
+    else:
+        print(json.dumps({part: report[part] for part in parts}, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
