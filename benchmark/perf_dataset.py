@@ -42,7 +42,7 @@ from scenes import Scene, load_scene
 
 RESULTS = Path(__file__).resolve().parent.parent / "results"
 SCALING = {"preset": "bench-small", "samples": 6, "seed": 3, "vary": "",
-           "overrides": {"render.spp": 8, "cameras[0].exposure_s": 1e-5}}
+           "overrides": {"render.spp": 8}}
 SCALING_REPEATS = 2
 TARGET_SPEEDUP = 1.7
 TARGET_BENCH_S = 600.0

@@ -3,10 +3,11 @@
 bench-small, the leaderboard's default input: Fitzpatrick I..VI, BMI 22..35 (the preset's veins
 stay inside the fat for BMI >= 22) and four LED bands where the GoldEye's InGaAs sensor responds
 (its QE is 0 at 850 nm), as a list so the leaderboard's per-band strata hold several images.
-The preset's 10 ms exposure saturates the 14-bit GoldEye 100-700 fold (measured: median 2-5e7
-photo-electrons per pixel against a 2e5 full well at 940-1300 nm), so the recipe exposes 10 us,
-which keeps the brightest pixels of every band below the full well (max 1.4e5 e- at 1300 nm,
-Fitzpatrick I) and the darkest band (1550 nm) at ~4e3 e- per pixel.
+The preset's 25 us exposure is set for 940 nm; skin is brighter at 1050 and 1300 nm, where the
+brightest 1 % of skin pixels would reach 101 % and 119 % of the GoldEye's 2e5 e- full well
+(measured with `render.capture`, Fitzpatrick I, 4 spp). The recipe exposes 15 us: that 1 % stays
+at <= 72 % of full well in all four bands, and the median skin pixel at 1550 nm (the darkest
+band) gets ~3 % of full well (~6e3 e-, shot-noise limited above the 120 e- read noise).
 """
 from __future__ import annotations
 
@@ -27,7 +28,7 @@ class Recipe:
 
 RECIPES = {
     "bench-small": Recipe(vary="fitzpatrick=I..VI,bmi=22..35,band=940|1050|1300|1550", samples=12,
-                          overrides={"render.spp": 32, "cameras[0].exposure_s": 1e-5}),
+                          overrides={"render.spp": 32, "cameras[0].exposure_s": 1.5e-5}),
 }
 
 
