@@ -5,9 +5,9 @@ Run ``python -m benchmark.perf_render``; prints tables and writes ``results/perf
 ``results/perf_render.md``. ``--slab-only --threads 1`` prints only the slab section as JSON (the full
 run calls it in a subprocess for the single-core figures).
 
-Image: bench-small's planar forearm patch without veins, seen straight down by a 256×256 camera
-(0.125 mm/px) and lit by bench-small's 16 diodes as isotropic point lights (on-axis intensity, beam
-profile dropped, since stock `point` emitters are isotropic); the same `PointLights` drive both
+Image: bench-small's planar forearm skin as a 40 × 40 mm patch without veins, seen straight down by
+a 256×256 camera (0.125 mm/px, all skin) and lit by bench-small's 16 diodes as isotropic point
+lights (on-axis intensity, beam profile dropped, since stock `point` emitters are isotropic); the same `PointLights` drive both
 renderers. Stock Mitsuba is built by `benchmark.stock_mitsuba`. Each configuration renders
 `--renders` independent images (seeds 1000…), interleaved with the others so all see the same
 machine load. Noise: the per-pixel variance over the renders, pooled over `--block-px` square
@@ -59,8 +59,10 @@ TARGET_NOISE = 0.03
 TARGET_RATIO = 50.0
 IMAGE_PX = 256
 #: Focal length (px) of the benchmark camera 120 mm above the skin: 0.125 mm/px, a 32 mm field
-#: inside bench-small's 40 mm patch.
+#: inside the `PATCH_MM` patch.
 FOCAL_PX = 960.0
+#: Size (x, y) of the skin patch, mm.
+PATCH_MM = (40.0, 40.0)
 #: Figures quoted by issue #3 for this machine (interactions/s per core); MCML's C code is not here.
 MCML_C_PER_CORE = (1.2e7, 1.9e7)
 STOCK_QUOTED_PER_CORE = (4e6, 5e6)
@@ -94,10 +96,12 @@ SLAB_CASES = (
 
 # -- the image benchmark -----------------------------------------------------------------------
 def benchmark_scene() -> scenes.Scene:
-    """bench-small without veins, its camera made 256×256 at 0.125 mm/px, looking straight down."""
+    """bench-small as a 40 × 40 mm patch without veins, its camera made 256×256 at 0.125 mm/px
+    (a 32 mm field, all skin: no table in view), looking straight down from 120 mm."""
     centre = (IMAGE_PX - 1) / 2
     return scenes.load_scene("bench-small").with_overrides(paths={
-        "veins": [], "render.max_depth": MAX_DEPTH, "cameras[0].width_px": IMAGE_PX, "cameras[0].height_px": IMAGE_PX,
+        "site.size_mm": list(PATCH_MM), "veins": [], "render.max_depth": MAX_DEPTH,
+        "cameras[0].width_px": IMAGE_PX, "cameras[0].height_px": IMAGE_PX,
         "cameras[0].fx": FOCAL_PX, "cameras[0].fy": FOCAL_PX, "cameras[0].cx": centre, "cameras[0].cy": centre})
 
 
@@ -132,8 +136,21 @@ def spp_for_noise(noise: float, spp: int, target: float = TARGET_NOISE) -> float
     return spp * (noise / target) ** 2
 
 
+class _Timer:
+    """Wall-clock seconds and process CPU seconds (every Dr.Jit worker thread) of a `with` block.
+    CPU seconds are what a core spent on the work, whatever else shares the machine."""
+
+    def __enter__(self) -> "_Timer":
+        self._wall, self._cpu = time.perf_counter(), time.process_time()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.wall = time.perf_counter() - self._wall
+        self.cpu = time.process_time() - self._cpu
+
+
 class _Ours:
-    """One configuration of our renderer: render(seed) → (radiance W m⁻² sr⁻¹, seconds, events)."""
+    """One configuration of our renderer: render(seed) → (radiance W m⁻² sr⁻¹, timer, events)."""
 
     def __init__(self, scene, lights, spp: int, interface: str, similarity: bool, absorption: str):
         self.renderer = CameraRenderer(scene, scene.cameras[0], interface=interface, lights=lights,
@@ -147,9 +164,9 @@ class _Ours:
         self.renderer.render_band(BAND_NM, spp=2, seed=0)
 
     def render(self, seed: int):
-        start = time.perf_counter()
-        image = self.renderer.render_band(BAND_NM, spp=self.spp, seed=seed)
-        return image.radiance, time.perf_counter() - start, image.stats["interactions"]
+        with _Timer() as timer:
+            image = self.renderer.render_band(BAND_NM, spp=self.spp, seed=seed)
+        return image.radiance, timer, image.stats["interactions"]
 
 
 class _Stock:
@@ -165,9 +182,9 @@ class _Stock:
         self.render(0)
 
     def render(self, seed: int):
-        start = time.perf_counter()
-        radiance = stock_mitsuba.render_radiance(self.scene, self.spp, seed) * PER_MM2_TO_PER_M2
-        return radiance, time.perf_counter() - start, None
+        with _Timer() as timer:
+            radiance = stock_mitsuba.render_radiance(self.scene, self.spp, seed) * PER_MM2_TO_PER_M2
+        return radiance, timer, None
 
 
 IMAGE_CONFIGS = {
@@ -195,37 +212,40 @@ def image_benchmark(renders: int, ours_spp: int, stock_spp: int, block_px: int) 
     for k in range(renders):
         for name, engine in engines.items():
             runs[name].append(engine.render(FIRST_SEED + k))
-            print(f"  image {name} render {k + 1}/{renders}: {runs[name][-1][1]:.1f} s", flush=True)
+            print(f"  image {name} render {k + 1}/{renders}: {runs[name][-1][1].wall:.1f} s", flush=True)
     pixels = IMAGE_PX * IMAGE_PX
     rows = {}
     for name, engine in engines.items():
         images = np.stack([r[0] for r in runs[name]])
-        seconds = sum(r[1] for r in runs[name])
+        seconds = sum(r[1].wall for r in runs[name])
+        cpu_seconds = sum(r[1].cpu for r in runs[name])
         spp_total = engine.spp * renders
         noise = relative_noise(images, block_px)
         spp_target = spp_for_noise(noise, engine.spp)
         means = images.mean(axis=(1, 2))
         row = {
             "description": IMAGE_CONFIGS[name], "spp_per_render": engine.spp, "renders": renders,
-            "seconds": seconds, "seconds_per_spp": seconds / spp_total,
+            "seconds": seconds, "cpu_seconds": cpu_seconds, "seconds_per_spp": seconds / spp_total,
             "camera_paths_per_s": pixels * spp_total / seconds,
             "relative_noise": noise, "relative_noise_1spp": noise * math.sqrt(engine.spp),
             "spp_to_target": spp_target, "seconds_to_target": spp_target * seconds / spp_total,
+            "cpu_seconds_to_target": spp_target * cpu_seconds / spp_total,
             "mean_radiance_w_m2_sr": float(means.mean()),
             "mean_radiance_stderr": float(means.std(ddof=1) / math.sqrt(renders)),
         }
         if runs[name][0][2] is not None:
             events = sum(r[2] for r in runs[name])
             row.update(events_per_path=events / (pixels * spp_total), events_per_s=events / seconds,
-                       events_counted="measured")
+                       events_per_cpu_s=events / cpu_seconds, events_counted="measured")
         rows[name] = row
     stock, exact = rows["stock_volpath"], rows["ours_exact_implicit"]
     # Our exact entry always refracts (with a weight); volpath reflects a share ≈ R(0°) of camera
     # paths straight away (the camera sees the patch within 8° of the normal).
     n_top = float(region_coefficients(scene, BAND_NM)[3][0])
     enter_share = 1 - ((n_top - 1) / (n_top + 1)) ** 2
+    stock_events = exact["events_per_path"] * enter_share * pixels * stock["spp_per_render"] * renders
     stock.update(events_per_path=exact["events_per_path"] * enter_share,
-                 events_per_s=exact["events_per_path"] * enter_share * stock["camera_paths_per_s"],
+                 events_per_s=stock_events / stock["seconds"], events_per_cpu_s=stock_events / stock["cpu_seconds"],
                  events_counted="estimated: events per camera path of ours_exact_implicit × (1 − R(0°)) "
                                 "× stock paths/s")
     threads = dr.thread_count()
@@ -233,7 +253,8 @@ def image_benchmark(renders: int, ours_spp: int, stock_spp: int, block_px: int) 
         row["events_per_s_per_thread"] = row["events_per_s"] / threads
     difference = exact["mean_radiance_w_m2_sr"] - stock["mean_radiance_w_m2_sr"]
     return {
-        "scene": f"bench-small without veins, {IMAGE_PX}x{IMAGE_PX} px at {FOCAL_PX:g} px focal length from 120 mm "
+        "scene": f"bench-small as a {PATCH_MM[0]:g} x {PATCH_MM[1]:g} mm patch without veins, {IMAGE_PX}x{IMAGE_PX} px "
+                 f"at {FOCAL_PX:g} px focal length from 120 mm "
                  f"(0.125 mm/px), {lights.count} isotropic point LEDs of {lights.intensity_w_sr[0]:g} W/sr, "
                  f"{BAND_NM:g} nm, max_depth = rr_depth = {MAX_DEPTH}",
         "noise_estimator": f"per-pixel variance over {renders} renders pooled over {block_px}x{block_px} px blocks, "
@@ -242,6 +263,8 @@ def image_benchmark(renders: int, ours_spp: int, stock_spp: int, block_px: int) 
         "configs": rows,
         "ratio_time_to_target": {name: stock["seconds_to_target"] / rows[name]["seconds_to_target"]
                                  for name in rows if name != "stock_volpath"},
+        "ratio_cpu_time_to_target": {name: stock["cpu_seconds_to_target"] / rows[name]["cpu_seconds_to_target"]
+                                     for name in rows if name != "stock_volpath"},
         "same_scene_check": {
             "ours_exact_minus_stock_relative": difference / stock["mean_radiance_w_m2_sr"],
             "z_score": difference / math.hypot(exact["mean_radiance_stderr"], stock["mean_radiance_stderr"]),
@@ -255,10 +278,9 @@ def _ours_slab(case: SlabCase, absorption: str, scale: float) -> dict:
     args = dict(mua_mm=case.mua_mm, mus_mm=case.mus_mm, g=case.g, n=case.n, thickness_mm=case.thickness_mm,
                 paths=paths, seed=3, passes=4, max_depth=MAX_DEPTH, absorption=absorption)
     simulate_slab(**args)  # identical warm-up: the per-pass kernels are then cached
-    start = time.perf_counter()
-    result = simulate_slab(**args)
-    seconds = time.perf_counter() - start
-    return {"paths": result.paths, "seconds": seconds, "events": result.interactions,
+    with _Timer() as timer:
+        result = simulate_slab(**args)
+    return {"paths": result.paths, "seconds": timer.wall, "cpu_seconds": timer.cpu, "events": result.interactions,
             "events_per_path": result.interactions / result.paths, "events_counted": "measured",
             "R": result.Rd + result.Rsp, "R_stderr": result.Rd_stderr, "truncated_weight": result.truncated}
 
@@ -269,13 +291,13 @@ def _stock_slab(case: SlabCase, scale: float, events_per_entering_path: float) -
     scene = mi.load_dict(stock_mitsuba.slab_dict(case.mua_mm, case.mus_mm, case.g, case.n, case.thickness_mm,
                                                  MAX_DEPTH, spp))
     stock_mitsuba.render_radiance(scene, spp, 0)  # warm-up with the same sample count
-    start = time.perf_counter()
-    values = [float(stock_mitsuba.render_radiance(scene, spp, k + 1)[0, 0]) for k in range(renders)]
-    seconds = time.perf_counter() - start
+    with _Timer() as timer:
+        values = [float(stock_mitsuba.render_radiance(scene, spp, k + 1)[0, 0]) for k in range(renders)]
     rsp = ((case.n - 1) / (case.n + 1)) ** 2  # share of meter paths that reflect off the top unscattered
     paths = spp * renders
     events = paths * (1 - rsp) * events_per_entering_path
-    return {"paths": paths, "seconds": seconds, "events": events, "events_per_path": events / paths,
+    return {"paths": paths, "seconds": timer.wall, "cpu_seconds": timer.cpu, "events": events,
+            "events_per_path": events / paths,
             "events_counted": "estimated: events per path of ours (implicit) × (1 − Rsp), same walk",
             "R": float(np.mean(values)), "R_stderr": float(np.std(values, ddof=1) / math.sqrt(renders))}
 
@@ -292,6 +314,7 @@ def slab_benchmark(scale: float = 1.0) -> dict:
         for row in rows.values():
             row["events_per_s"] = row["events"] / row["seconds"]
             row["events_per_s_per_thread"] = row["events_per_s"] / threads
+            row["events_per_cpu_s"] = row["events"] / row["cpu_seconds"]
         cases.append({"case": case.label, "reference_R": case.reference_r, "reference": case.reference, "rows": rows})
         print(f"  slab ({threads} thread(s)) {case.label}: done", file=sys.stderr, flush=True)
     return {"threads": threads, "load_avg_start": load_start, "load_avg_end": os.getloadavg(), "cases": cases}
@@ -326,17 +349,19 @@ def to_markdown(report: dict) -> str:
         f"Load average {_load(image['load_avg_start'])} → {_load(image['load_avg_end'])}.",
         "",
         "| configuration | spp × renders | s / spp | camera paths/s | events/path | events/s | events/s per thread "
-        "| rel. noise at 1 spp | spp to 3 % | time to 3 % (s) | stock ÷ this |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| events per CPU-s | rel. noise at 1 spp | spp to 3 % | time to 3 % (s) | stock ÷ this | CPU time: stock ÷ this |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
-    ratios = image["ratio_time_to_target"]
+    ratios, cpu_ratios = image["ratio_time_to_target"], image["ratio_cpu_time_to_target"]
     for name, row in image["configs"].items():
         events = _g(row["events_per_s"]) + ("" if row["events_counted"] == "measured" else " (est.)")
         lines.append(
             f"| {row['description']} | {row['spp_per_render']} × {row['renders']} | {row['seconds_per_spp']:.2f} "
             f"| {_g(row['camera_paths_per_s'])} | {row['events_per_path']:.0f} | {events} "
-            f"| {_g(row['events_per_s_per_thread'])} | {row['relative_noise_1spp']:.2f} | {row['spp_to_target']:.0f} "
-            f"| {_g(row['seconds_to_target'])} | {_g(ratios[name]) + '×' if name in ratios else '1'} |")
+            f"| {_g(row['events_per_s_per_thread'])} | {_g(row['events_per_cpu_s'])} | {row['relative_noise_1spp']:.2f} "
+            f"| {row['spp_to_target']:.0f} | {_g(row['seconds_to_target'])} "
+            f"| {_g(ratios[name]) + '×' if name in ratios else '1'} "
+            f"| {_g(cpu_ratios[name]) + '×' if name in cpu_ratios else '1'} |")
     check = image["same_scene_check"]
     fast = ratios["ours_fast"]
     lines += [
@@ -350,26 +375,32 @@ def to_markdown(report: dict) -> str:
         "ours with the same estimator (exact interface, implicit absorption).",
         "",
     ]
-    for label, slabs in (("all Dr.Jit threads", report["slab"]), ("one Dr.Jit thread (subprocess)", report["slab_single_thread"])):
+    sections = (("all Dr.Jit threads", report["slab"]), ("one Dr.Jit thread (subprocess)", report["slab_single_thread"]))
+    for label, slabs in sections:
         lines += [f"## Slab throughput, {label} ({slabs['threads']})", "",
                   f"Load average {_load(slabs['load_avg_start'])} → {_load(slabs['load_avg_end'])}.", "",
-                  "| case | engine | paths | events/path | s | events/s | events/s per thread | R = Rd + Rsp | reference R |",
-                  "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+                  "| case | engine | paths | events/path | s | events/s | events/s per thread | events per CPU-s "
+                  "| R = Rd + Rsp | reference R |",
+                  "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
         for case in slabs["cases"]:
             for engine, row in case["rows"].items():
                 events = _g(row["events_per_s"]) + ("" if row["events_counted"] == "measured" else " (est.)")
                 lines.append(f"| {case['case']} | {engine} | {row['paths']:.3g} | {row['events_per_path']:.1f} "
                              f"| {row['seconds']:.2f} | {events} | {_g(row['events_per_s_per_thread'])} "
-                             f"| {row['R']:.4f} ± {row['R_stderr']:.4f} | {case['reference_R']:.5f} |")
+                             f"| {_g(row['events_per_cpu_s'])} | {row['R']:.4f} ± {row['R_stderr']:.4f} "
+                             f"| {case['reference_R']:.5f} |")
         lines.append("")
     lines += [
         f"References (issue #3, measured on this machine by its author; MCML's C code is not available here, so "
         f"these are quoted, not re-measured): single-threaded MCML {MCML_C_PER_CORE[0]:.2g}–{MCML_C_PER_CORE[1]:.2g} "
-        f"interactions/s per core; stock Mitsuba LLVM volpath {STOCK_QUOTED_PER_CORE[0]:.2g}–{STOCK_QUOTED_PER_CORE[1]:.2g}.",
+        f"interactions/s per core; stock Mitsuba LLVM volpath "
+        f"{STOCK_QUOTED_PER_CORE[0]:.2g}–{STOCK_QUOTED_PER_CORE[1]:.2g}.",
         "Stock slab figures are measured by reciprocity (a radiancemeter looking down under a unit-radiance sky "
         "reads Rd + Rsp for normal incidence); their events are estimated as events per path of our implicit walk "
         "× the share of meter paths that enter (1 − Rsp). Slab runs exclude JIT compilation (identical warm-up run); "
-        "image runs include the compilation of the renderer's seed-dependent kernels.",
+        "image runs include the compilation of the renderer's seed-dependent kernels. \"per thread\" divides the "
+        "wall-clock rate by the Dr.Jit thread count; \"per CPU-s\" divides by the process CPU time, which is what a "
+        "core spent whatever else ran on the shared machine.",
         "",
     ]
     return "\n".join(lines)
@@ -389,7 +420,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--renders", type=int, default=4, help="independent renders per image configuration (>= 2)")
     parser.add_argument("--ours-spp", type=int, default=16, help="spp of each fast-mode render (default 16)")
-    parser.add_argument("--stock-spp", type=int, default=2, help="spp of each stock / exact-mode render (>= 2, default 2)")
+    parser.add_argument("--stock-spp", type=int, default=2,
+                        help="spp of each stock / exact-mode render (>= 2, default 2)")
     parser.add_argument("--block-px", type=int, default=16, help="noise pooling block, px (divides 256)")
     parser.add_argument("--slab-scale", type=float, default=1.0, help="multiplies every slab path count")
     parser.add_argument("--slab-only", action="store_true", help="print only the slab section as JSON")

@@ -117,8 +117,8 @@ def skin_patch_dict(scene, camera, band_nm: float, lights: PointLights, max_dept
         out[f"interface{k}"] = _rectangle(
             T().translate([0.0, 0.0, -tops[k]]) @ T().scale([hx, hy, 1.0]),
             {"type": "dielectric", "int_ior": float(n[k]), "ext_ior": float(n[k - 1])}, names[k], names[k - 1])
-    out["bottom"] = _rectangle(T().translate([0.0, 0.0, -bottoms[-1]]) @ T().rotate([1, 0, 0], 180) @ T().scale([hx, hy, 1.0]),
-                               {"type": "null"}, names[-1], None)
+    facing_down = T().rotate([1, 0, 0], 180) @ T().scale([hx, hy, 1.0])
+    out["bottom"] = _rectangle(T().translate([0.0, 0.0, -bottoms[-1]]) @ facing_down, {"type": "null"}, names[-1], None)
     for k, name in enumerate(names):
         half_depth = (bottoms[k] - tops[k]) / 2
         centre = -(tops[k] + half_depth)
@@ -138,9 +138,10 @@ def slab_dict(mua_mm: float, mus_mm: float, g: float, n: float, thickness_mm: fl
               max_depth: int, spp: int) -> dict:
     """A slab (thickness mm, `math.inf` for semi-infinite; coefficients mm⁻¹) read by a
     downward `radiancemeter` under a unit-radiance sky (see the module docstring)."""
-    for name, value, ok, allowed in (("mua_mm", mua_mm, mua_mm >= 0, "[0, inf)"), ("mus_mm", mus_mm, mus_mm > 0, "(0, inf)"),
-                                     ("g", g, -1 < g < 1, "(-1, 1)"), ("n", n, 1 <= n <= 3, "[1, 3]"),
-                                     ("thickness_mm", thickness_mm, thickness_mm > 0, "(0, inf] mm")):
+    checks = (("mua_mm", mua_mm, mua_mm >= 0, "[0, inf)"), ("mus_mm", mus_mm, mus_mm > 0, "(0, inf)"),
+              ("g", g, -1 < g < 1, "(-1, 1)"), ("n", n, 1 <= n <= 3, "[1, 3]"),
+              ("thickness_mm", thickness_mm, thickness_mm > 0, "(0, inf] mm"))
+    for name, value, ok, allowed in checks:
         if not ok:
             raise ValueError(f"{name}: must be in {allowed}, got {value}")
     depth = SLAB_SEMI_INFINITE_MM if math.isinf(thickness_mm) else float(thickness_mm)
@@ -156,7 +157,8 @@ def slab_dict(mua_mm: float, mus_mm: float, g: float, n: float, thickness_mm: fl
         "sky": {"type": "constant", "radiance": 1.0},
         "tissue": _medium(mua_mm, mus_mm, g),
         "slab": {"type": "cube", "bsdf": surface, "interior": _ref("tissue"),
-                 "to_world": T().translate([0, 0, -depth / 2]) @ T().scale([SLAB_HALF_WIDTH_MM, SLAB_HALF_WIDTH_MM, depth / 2])},
+                 "to_world": T().translate([0, 0, -depth / 2])
+                 @ T().scale([SLAB_HALF_WIDTH_MM, SLAB_HALF_WIDTH_MM, depth / 2])},
     }
     if not math.isinf(thickness_mm):
         out["floor"] = {"type": "rectangle", "bsdf": {"type": "diffuse", "reflectance": 0.0},
