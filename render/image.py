@@ -204,7 +204,8 @@ class CameraRenderer:
         pixels = width * height
         lanes = pixels * n_samples
         lane = dr.arange(mi.UInt64, lanes)
-        rng = mi.PCG32(size=lanes, initstate=mi.UInt64(seed) * 0x9E3779B97F4A7C15 + mi.UInt64(k + 1),
+        # seed and pass as opaque kernel inputs: a new seed or pass must not recompile the kernels
+        rng = mi.PCG32(size=lanes, initstate=dr.opaque(mi.UInt64, (seed * 0x9E3779B97F4A7C15 + k + 1) % 2**64),
                        initseq=lane)
         pix = mi.UInt32(lane // n_samples)
         o, d = self._rays(pix, rng.next_float32(), rng.next_float32())

@@ -98,8 +98,9 @@ def simulate_slab(mua_mm: float, mus_mm: float, g: float, n: float, thickness_mm
     for k in range(passes):
         count = per_pass
         lane = dr.arange(mi.UInt64, count)
-        rng = mi.PCG32(size=count, initstate=mi.UInt64(seed) * 0x9E3779B97F4A7C15 + 1,
-                       initseq=lane + mi.UInt64(k * per_pass))
+        # seed and pass offset as opaque kernel inputs: changing them must not recompile the walk
+        rng = mi.PCG32(size=count, initstate=dr.opaque(mi.UInt64, (seed * 0x9E3779B97F4A7C15 + 1) % 2**64),
+                       initseq=lane + dr.opaque(mi.UInt64, k * per_pass))
         photons = Photons(
             rng=rng,
             p=mi.Vector3f(offset_mm, offset_mm, 0.0) + dr.zeros(mi.Vector3f, count),
