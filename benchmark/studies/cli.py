@@ -17,7 +17,7 @@ import yaml
 
 from .parameters import PARAMETERS
 
-_DEFAULT_ANALYSES = ("ic:larger", "f1:larger", "gamma:nominal")
+_DEFAULT_ANALYSES = ("snr:larger", "ic:larger", "f1:larger", "gamma:nominal")
 
 
 def _exposure(text: str) -> float | None:
@@ -67,7 +67,7 @@ def register(subparsers) -> None:
     sweep.add_argument("--site", choices=("planar", "forearm"), default="planar",
                        help="flat patch (default) or a 40 mm-radius forearm (needed for LED angles >= 90 deg)")
     sweep.add_argument("--reference", choices=("background", "twin"), default="background",
-                       help="contrast background: fit to skin 3 vein radii away (default) or a vein-free twin render")
+                       help="contrast background: mean of the skin 3 vein radii away (default) or a vein-free twin render")
     sweep.add_argument("--sensor", default="auto",
                        help="sensor file name, or auto: per band the shipped camera with the higher QE (default)")
     sweep.add_argument("--exposure", type=_exposure, default=None, metavar="S|auto",
@@ -82,7 +82,7 @@ def register(subparsers) -> None:
                     "SN per run, main-effects plots, one-way ANOVA (statsmodels) with Tukey HSD, as Markdown.")
     taguchi.add_argument("--design", choices=("L16",), default="L16", help="control array (paper 2: L16)")
     taguchi.add_argument("--analysis", action="append", default=None, metavar="RESPONSE:KIND",
-                         help="response (ic, f1, gamma) and SN kind (nominal, larger, smaller); repeatable "
+                         help="response (snr, ic, f1, gamma) and SN kind (nominal, larger, smaller); repeatable "
                               f"(default: {', '.join(_DEFAULT_ANALYSES)})")
     _common(taguchi, spp=64)
     taguchi.set_defaults(func=_run_taguchi)
@@ -122,13 +122,12 @@ def _run_sweep(args: argparse.Namespace) -> int:
     fixed = {f: (swept[f][0] if f in swept else base[f]) for f in base if f not in series_fields and f != x_field}
     paths = write_sweep(args.out, measurements, bests, {**_meta(args, rig, detector), "x": x_field,
                                                           "series": series_fields, "fixed": fixed})
-    plot_sweep(f"{args.out}/sweep.png", measurements, x_field, series_fields, bests, _headline(fixed, rig))
+    plot_sweep(f"{args.out}/sweep.png", measurements, x_field, bests, _headline(fixed, rig))
     x_name = next(p.name for p in PARAMETERS.values() if p.field == x_field)
     for best in bests:
-        tied = best.tied_x
         print(f"{series_label(best.series)}: best {x_name} {getattr(best.best.setting, x_field):g} "
               f"(IC {best.best.ic:.4f} ± {best.best.ic_se:.4f}, SNR {best.best.snr:.1f}, F1 {best.best.f1:.2f}); "
-              f"within {2:g} SE: {', '.join(f'{v:g}' for v in tied)}")
+              f"running mean peaks at {best.smoothed_peak_x:g}, plateau {best.plateau_x[0]:g}-{best.plateau_x[1]:g}")
     print(f"wrote {paths['csv']}, {paths['json']} and {args.out}/sweep.png")
     return 0
 

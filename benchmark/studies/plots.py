@@ -1,5 +1,6 @@
-"""Study figures: the sweep (IC with Monte Carlo error bars, SNR, F1 against the first swept
-parameter, with absorption spectra and marked absorption features for a band sweep) and paper 2's
+"""Study figures: the sweep (IC with Monte Carlo error bars, its running mean and plateau shaded,
+SNR, F1 against the first swept parameter, with absorption spectra and marked absorption features
+for a band sweep) and paper 2's
 main-effects plot (mean SN per level with SD error bars, best level, ANOVA stars, contribution bars).
 
 Marked features (peak positions): water 970, 1200, 1450 nm (Segelstein 1981, `materials`);
@@ -27,7 +28,7 @@ from scenes.anatomy import VENOUS_SATURATION  # noqa: E402
 from .evaluate import Measurement  # noqa: E402
 from .output import save_figure  # noqa: E402
 from .parameters import PARAMETERS  # noqa: E402
-from .sweep import SeriesBest  # noqa: E402
+from .sweep import PLATEAU_FRACTION, SMOOTH_POINTS, SeriesBest  # noqa: E402
 from .taguchi import AnovaRow, FactorEffect  # noqa: E402
 
 __all__ = ["plot_sweep", "plot_main_effects", "series_label", "SPECTRAL_FEATURES_NM"]
@@ -97,8 +98,8 @@ def _sensor_spans(ax, xs: np.ndarray, sensors: Sequence[str]) -> None:
             start = i
 
 
-def plot_sweep(path: str | Path, measurements: Sequence[Measurement], x_field: str, series_fields: Sequence[str],
-               bests: Sequence[SeriesBest], headline: str) -> None:
+def plot_sweep(path: str | Path, measurements: Sequence[Measurement], x_field: str, bests: Sequence[SeriesBest],
+               headline: str) -> None:
     """The sweep figure (module docstring) to `path` (PNG); `headline` is the first title line."""
     band_sweep = x_field == "band_nm"
     rows = 4 if band_sweep else 3
@@ -106,9 +107,7 @@ def plot_sweep(path: str | Path, measurements: Sequence[Measurement], x_field: s
                              gridspec_kw={"height_ratios": ([0.8] if band_sweep else []) + [1.2, 1, 1]})
     ic_ax, snr_ax, f1_ax = axes[-3:]
     for index, best in enumerate(bests):
-        group = sorted((m for m in measurements
-                        if all(m.setting.record()[f] == v for f, v in best.series.items())),
-                       key=lambda m: getattr(m.setting, x_field))
+        group = best.group
         xs = np.array([getattr(m.setting, x_field) for m in group])
         colour = f"C{index}"
         label = series_label(best.series)
@@ -116,6 +115,9 @@ def plot_sweep(path: str | Path, measurements: Sequence[Measurement], x_field: s
                        markersize=3, linewidth=1, elinewidth=0.6, capsize=1.5, label=label)
         ic_ax.plot(getattr(best.best.setting, x_field), best.best.ic, marker="*", markersize=13, color=colour,
                    markeredgecolor="k", linestyle="none")
+        if len(group) >= 2 * SMOOTH_POINTS:
+            ic_ax.plot(xs, best.smoothed_ic, color=colour, linewidth=2.2, alpha=0.5)
+            ic_ax.axvspan(*best.plateau_x, color=colour, alpha=0.08)
         snr_ax.plot(xs, [m.snr for m in group], color=colour, marker=".", markersize=3, linewidth=1)
         f1_ax.plot(xs, [m.f1 for m in group], color=colour, marker=".", markersize=3, linewidth=1)
         if index == 0 and len({m.sensor for m in group}) > 1:
@@ -133,8 +135,10 @@ def plot_sweep(path: str | Path, measurements: Sequence[Measurement], x_field: s
         fitz = sorted({m.setting.fitzpatrick for m in measurements})
         _spectra_panel(axes[0], xs_all, fitz)
         _mark_features(list(axes), xs_all.min(), xs_all.max())
-    lines = [headline] + [f"{series_label(b.series)}: best {_x_label(x_field).split(' (')[0]} "
-                          f"{getattr(b.best.setting, x_field):g} (IC {b.best.ic:.3f} ± {b.best.ic_se:.3f})"
+    name = _FIELDS[x_field].name
+    lines = [headline] + [f"{series_label(b.series)}: best {name} {getattr(b.best.setting, x_field):g} "
+                          f"(IC {b.best.ic:.3f} ± {b.best.ic_se:.3f}); {SMOOTH_POINTS}-point mean ≥ "
+                          f"{PLATEAU_FRACTION:.0%} of its peak over {b.plateau_x[0]:g}–{b.plateau_x[1]:g}"
                           for b in bests]
     fig.suptitle("\n".join(lines), fontsize=10)
     fig.tight_layout()

@@ -43,7 +43,7 @@ class StudyRig:
 
     `sensor`: a shipped sensor name, or `auto` (per band, the one of `AUTO_SENSORS` with the higher
     quantum efficiency). `exposure_s`: seconds, or None for auto-exposure (see `evaluate`).
-    `reference`: how the contrast's background Ib is found (`benchmark.studies.contrast`): a fit to
+    `reference`: how the contrast's background Ib is found (`benchmark.studies.contrast`): the mean of
     the skin 3 vein radii away, or a `twin` render without the vein (twice the render time)."""
 
     site: Literal["planar", "forearm"] = "planar"

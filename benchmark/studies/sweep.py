@@ -3,17 +3,19 @@
 `run_settings` evaluates settings in order with one child seed each (`numpy.random.SeedSequence(seed)
 .spawn`), so a result depends only on the master seed and the setting's position. The first swept
 parameter is the x axis; each combination of the others is one series (e.g. one skin type).
-`best_per_series` names, per series, the x value of largest IC and the x values whose IC is within
-`TIE_SIGMAS` combined standard errors of it (not distinguishable from the best at this spp).
+`best_per_series` names, per series, the x value of largest IC, and, since neighbouring x values
+differ by less than the Monte Carlo noise near a broad optimum, the plateau: the `SMOOTH_POINTS`
+running mean of IC over x (`scipy.ndimage.uniform_filter1d`, edges repeated), its peak and the
+contiguous x range around the peak where it stays at or above `PLATEAU_FRACTION` of the peak.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import numpy as np
+from scipy.ndimage import uniform_filter1d
 
 from detectors.registry import Detector
 from render.io import write_json
@@ -23,9 +25,10 @@ from .output import write_csv
 from .parameters import StudySetting
 from .study_scene import StudyRig
 
-__all__ = ["run_settings", "SeriesBest", "best_per_series", "write_sweep", "TIE_SIGMAS"]
+__all__ = ["run_settings", "SeriesBest", "best_per_series", "write_sweep", "SMOOTH_POINTS", "PLATEAU_FRACTION"]
 
-TIE_SIGMAS = 2.0
+SMOOTH_POINTS = 5
+PLATEAU_FRACTION = 0.9
 
 Evaluate = Callable[[StudySetting, StudyRig, Detector, np.random.SeedSequence], Measurement]
 
@@ -56,12 +59,15 @@ def _label(setting: StudySetting) -> str:
 
 @dataclass(frozen=True)
 class SeriesBest:
-    """The best x of one series: the series' fixed values, the best measurement, and the x values tied
-    with it (IC within `TIE_SIGMAS` combined standard errors)."""
+    """One series' optimum: its fixed values, the measurements in x order, the one of largest IC, the
+    running mean of IC, the x of its peak and the plateau (lowest, highest x) around that peak."""
 
     series: dict[str, float]
+    group: tuple[Measurement, ...]
     best: Measurement
-    tied_x: tuple[float, ...]
+    smoothed_ic: tuple[float, ...]
+    smoothed_peak_x: float
+    plateau_x: tuple[float, float]
 
 
 def _series_key(m: Measurement, fields: Sequence[str]) -> tuple:
@@ -70,16 +76,23 @@ def _series_key(m: Measurement, fields: Sequence[str]) -> tuple:
 
 
 def best_per_series(measurements: Sequence[Measurement], x_field: str, series_fields: Sequence[str]) -> list[SeriesBest]:
-    """Per series (combination of `series_fields`), the measurement of largest IC over `x_field`."""
+    """Per series (combination of `series_fields`), the best x and the IC plateau over `x_field`."""
     groups: dict[tuple, list[Measurement]] = {}
     for m in measurements:
         groups.setdefault(_series_key(m, series_fields), []).append(m)
     result = []
     for key, group in groups.items():
-        best = max(group, key=lambda m: m.ic)
-        tied = tuple(sorted(getattr(m.setting, x_field) for m in group
-                            if best.ic - m.ic <= TIE_SIGMAS * math.hypot(best.ic_se, m.ic_se)))
-        result.append(SeriesBest(dict(zip(series_fields, key)), best, tied))
+        group = sorted(group, key=lambda m: getattr(m.setting, x_field))
+        xs = [getattr(m.setting, x_field) for m in group]
+        smooth = uniform_filter1d(np.array([m.ic for m in group]), size=min(SMOOTH_POINTS, len(group)), mode="nearest")
+        peak = int(np.argmax(smooth))
+        lo = hi = peak
+        while lo > 0 and smooth[lo - 1] >= PLATEAU_FRACTION * smooth[peak]:
+            lo -= 1
+        while hi < len(group) - 1 and smooth[hi + 1] >= PLATEAU_FRACTION * smooth[peak]:
+            hi += 1
+        result.append(SeriesBest(dict(zip(series_fields, key)), tuple(group), max(group, key=lambda m: m.ic),
+                                 tuple(smooth.tolist()), xs[peak], (xs[lo], xs[hi])))
     return result
 
 
@@ -93,6 +106,8 @@ def write_sweep(folder: str | Path, measurements: Sequence[Measurement], bests: 
     write_csv(paths["csv"], rows)
     write_json(paths["json"], {
         **meta, "rows": rows,
-        "best": [{"series": b.series, "best": b.best.record(), "tied_x": list(b.tied_x)} for b in bests],
+        "best": [{"series": b.series, "best": b.best.record(), "smoothed_peak_x": b.smoothed_peak_x,
+                  "plateau_x": list(b.plateau_x), "smoothed_ic": list(b.smoothed_ic),
+                  "smooth_points": SMOOTH_POINTS, "plateau_fraction": PLATEAU_FRACTION} for b in bests],
     })
     return paths

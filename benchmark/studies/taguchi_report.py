@@ -2,8 +2,11 @@
 main effects, one-way ANOVA per factor (control and noise) on the raw responses, Tukey HSD pairs,
 the levels that maximise SN; written as CSV, JSON, Markdown and a main-effects plot per analysis.
 
-An analysis is a response (`ic`, `f1` or `gamma`, all >= 0) with an SN kind (`nominal`, `larger`,
-`smaller`); responses are floored at `RESPONSE_FLOOR` inside the SN (`taguchi.sn_ratio`).
+An analysis is a response (`snr`, `ic`, `f1` or `gamma`) with an SN kind (`nominal`, `larger`,
+`smaller`). Inside the SN a response below 0 counts as 0 (an SNR < 0 is a vein brighter than the
+skin, not a vein seen) and is then floored at `RESPONSE_FLOOR` (`taguchi.sn_ratio`); the ANOVA uses
+the raw responses. IC alone ignores the camera: in a dark frame it measures Monte Carlo noise, so the
+SNR, which divides by the sensor noise, is the response for "how well is the vein seen".
 """
 from __future__ import annotations
 
@@ -25,7 +28,8 @@ __all__ = ["RESPONSES", "RESPONSE_FLOOR", "Analysis", "design_table", "analyse",
            "write_taguchi", "ALPHA"]
 
 #: Responses an analysis may use, with their meaning.
-RESPONSES = {"ic": "vein contrast IC", "f1": "detection F1", "gamma": "detected fraction of the vein centreline"}
+RESPONSES = {"snr": "vein SNR in electrons", "ic": "vein contrast IC", "f1": "detection F1",
+             "gamma": "detected fraction of the vein centreline"}
 #: Resolution of the responses (about one pixel of a ~1000-pixel vein), the floor inside the SN.
 RESPONSE_FLOOR = 1e-3
 ALPHA = 0.05
@@ -72,7 +76,7 @@ def analyse(table: pd.DataFrame, response: str, kind: SnKind) -> Analysis:
     """SN per run over its noise conditions, main effects, ANOVA per factor and Tukey pairs."""
     if response not in RESPONSES:
         raise ValueError(f"response: must be one of {sorted(RESPONSES)}, got {response!r}")
-    per_run = table.sort_values(["run", "noise"]).groupby("run")[response].apply(list)
+    per_run = table.sort_values(["run", "noise"]).groupby("run")[response].apply(lambda y: list(y.clip(lower=0)))
     sn = [sn_ratio(per_run[run], kind, floor=RESPONSE_FLOOR) for run in sorted(per_run.index)]
     effects = main_effects(sn, l16_array())
     anova = {f.name: one_way_anova(table, f.name, response) for f in CONTROL_FACTORS + NOISE_FACTORS}
@@ -95,13 +99,13 @@ def _markdown(table: pd.DataFrame, analyses: Sequence[Analysis], meta: dict[str,
         lines.append(f"| {f.name} | {f.unit} | " + " | ".join(levels) + " |")
     names = [f.name for f in CONTROL_FACTORS]
     lines += ["", "## Runs (responses averaged over the noise conditions)", "",
-              "| run | " + " | ".join(names) + " | IC | F1 | gamma | " + " | ".join(
+              "| run | " + " | ".join(names) + " | SNR | IC | F1 | gamma | " + " | ".join(
                   f"SN {a.response}:{a.kind} (dB)" for a in analyses) + " |",
-              "|" + "---|" * (1 + len(names) + 3 + len(analyses))]
-    means = table.groupby("run")[["ic", "f1", "gamma"]].mean()
+              "|" + "---|" * (1 + len(names) + 4 + len(analyses))]
+    means = table.groupby("run")[list(RESPONSES)].mean()
     first = table.groupby("run")[names].first()
     for i, run in enumerate(sorted(means.index)):
-        cells = [f"{first.loc[run, n]:g}" for n in names] + [_fmt(means.loc[run, r]) for r in ("ic", "f1", "gamma")]
+        cells = [f"{first.loc[run, n]:g}" for n in names] + [_fmt(means.loc[run, r]) for r in RESPONSES]
         cells += [f"{a.sn[i]:.2f}" for a in analyses]
         lines.append(f"| {run} | " + " | ".join(cells) + " |")
     for a in analyses:

@@ -135,7 +135,8 @@ def test_every_design_point_is_a_valid_scene_with_leds_outside_the_arm():
 
 def test_analysis_pipeline_finds_the_levels_of_a_known_response():
     """A fake evaluation whose IC grows with wavelength level and falls with distance: the analysis
-    picks 940 nm and 60 mm and finds both significant, through run_settings and design_table."""
+    picks 940 nm and 60 mm and finds both significant, through run_settings and design_table; the
+    same for an SNR that goes negative in the worst runs."""
     points = design()
     levels = {p.setting: p.control_levels for p in points}
 
@@ -143,7 +144,8 @@ def test_analysis_pipeline_finds_the_levels_of_a_known_response():
         a = levels[setting]
         rng = np.random.default_rng(seed)
         ic = 0.05 + 0.01 * a[0] - 0.008 * a[1] + 0.001 * rng.standard_normal()
-        return Measurement(setting, "fake", 0.01, ic, 0.001, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.5, 0.5, 0.0, 2, 0.0)
+        snr = 200 * ic - 12  # negative (a vein brighter than skin) in the worst runs
+        return Measurement(setting, "fake", 0.01, ic, 0.001, 1.0, 1.0, 1.0, 1.0, 1.0, snr, 0.5, 0.5, 0.0, 2, 0.0)
 
     measurements = run_settings([p.setting for p in points], TAGUCHI_RIG, None, seed=3, evaluate_one=fake)
     table = design_table(points, measurements)
@@ -151,3 +153,7 @@ def test_analysis_pipeline_finds_the_levels_of_a_known_response():
     assert result.best_levels()["wavelength"] == 940.0 and result.best_levels()["led_distance"] == 60.0
     assert result.anova["wavelength"].p < 1e-6 and result.anova["led_distance"].p < 1e-2
     assert result.anova["bmi"].p > 0.01 and {f.name for f in NOISE_FACTORS} <= set(result.anova)
+    assert (table["snr"] < 0).any()
+    by_snr = analyse(table, "snr", "larger")  # negative SNRs count as 0, floored: finite SNs
+    assert np.all(np.isfinite(by_snr.sn)) and by_snr.best_levels()["wavelength"] == 940.0
+    assert min(by_snr.sn) < -40  # a run with an unseen vein sits at the floor's -54 dB region
