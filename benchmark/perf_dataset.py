@@ -10,14 +10,13 @@ see ``render/dataset/task.py``), so K workers use K cores.
 2. bench-small: the recipe command ``veinbench dataset generate --preset bench-small --out DIR --seed 0
    --workers 2`` (12 samples, 32 spp, Fitzpatrick I-VI, BMI 22-35, four bands).
 3. Full resolution: no preset has all three sensors, so the fernandez2017-forearm scene (636 x 508 SWIR,
-   176 x 144 TOF) gets chen2013-forearm-acf's 752 x 480 stereo pair, 64 spp, 3 bands. Rendering it once
-   takes hours on this machine, so it is captured at 1/4 of the resolution (each axis): once at 2 spp
-   (compiles the kernels), then at 4 and 8 spp with the kernels cached. Both have the same number of
-   render passes, so their difference gives the cost per camera path (a path's cost does not depend on
-   the resolution; passes of >= 80 k lanes are in the renderer's linear regime); the rest of the 4 spp
-   capture is charged to its passes (an upper bound: it includes the once-per-capture truth), and the
-   rest of the 2 spp capture is the one-off compilation. The model is extrapolated to the full-size
-   scene's paths (pixels x spp x bands) and passes (`render.image.pass_count`).
+   176 x 144 TOF) gets chen2013-forearm-acf's 752 x 480 stereo pair; the target is 64 spp and 3 bands.
+   That takes over an hour on this machine, so it is measured at full resolution with one band (the
+   LED peak): once at 2 spp (this compiles the kernels, whose code depends on the image size), then at
+   8 spp with the kernels cached. At 8 spp the SWIR and stereo cameras render 2 passes of 4 spp, the
+   same pass size as 64 spp (16 passes), so 64 spp costs 8 times the 8 spp render; 3 bands cost 3 times
+   one (920-960 nm: the same optics within a few per cent), compilation included. The geometric truth
+   is timed on its own and counted once.
 
 1 and 2 workers are timed `SCALING_REPEATS` times, alternating; the speed-up uses the fastest run of
 each (the least disturbed by other users of the machine).
@@ -46,9 +45,8 @@ SCALING = {"preset": "bench-small", "samples": 6, "seed": 3, "vary": "",
 SCALING_REPEATS = 2
 TARGET_SPEEDUP = 1.7
 TARGET_BENCH_S = 600.0
-FULL_SCALE = 0.25
 FULL_WARMUP_SPP = 2
-FULL_SPP = (4, 8)
+FULL_SPP = 8
 PARTS = ("scaling", "bench_small", "full_resolution")
 
 
@@ -71,18 +69,11 @@ def _timed_generate(out: Path, **kwargs) -> dict:
             "load_average_after": round(os.getloadavg()[0], 2)}
 
 
-def full_resolution_scene(scale: float = 1.0, spp: int = 64) -> Scene:
-    """fernandez2017-forearm with chen2013-forearm-acf's stereo pair, every camera scaled by `scale`
-    per axis (same field of view), at `spp` samples per pixel."""
+def full_resolution_scene() -> Scene:
+    """fernandez2017-forearm (SWIR + TOF, 64 spp, 3 bands) with chen2013-forearm-acf's stereo pair."""
     data = load_scene("fernandez2017-forearm").model_dump(mode="json")
     data["stereo_pairs"] = load_scene("chen2013-forearm-acf").model_dump(mode="json")["stereo_pairs"]
     data["name"] = "swir-tof-stereo"
-    data["render"]["spp"] = spp
-    for cam in data["cameras"] + [pair["camera"] for pair in data["stereo_pairs"]]:
-        width, height = round(cam["width_px"] * scale), round(cam["height_px"] * scale)
-        sx, sy = width / cam["width_px"], height / cam["height_px"]
-        cam.update(width_px=width, height_px=height, fx=cam["fx"] * sx, fy=cam["fy"] * sy,
-                   cx=(cam["cx"] + 0.5) * sx - 0.5, cy=(cam["cy"] + 0.5) * sy - 0.5)
     return Scene.from_data(data)
 
 
@@ -92,43 +83,37 @@ def camera_paths(scene: Scene) -> int:
     return pixels * scene.render.spp * len(scene.render.bands_nm)
 
 
-def render_passes(scene: Scene) -> int:
-    """Render passes of one capture (every camera, every band)."""
-    from render.image import pass_count
-
-    per_band = sum(pass_count(scene.render.spp, c.width_px * c.height_px) for c in scene.all_cameras())
-    return per_band * len(scene.render.bands_nm)
-
-
 def full_resolution_estimate() -> dict:
-    """Capture the reduced scene in this process with one Dr.Jit thread (as a worker does), at
-    `FULL_WARMUP_SPP` (compiling) and then at each of `FULL_SPP`; extrapolate (module docstring)."""
+    """Time the one-band full-size scene in this process with one Dr.Jit thread (as a worker does),
+    at `FULL_WARMUP_SPP` (compiling) and `FULL_SPP`, and the truth on its own; extrapolate to
+    `full_resolution_scene()` (module docstring)."""
     from render.backend import dr
     from render.capture import capture
     from render.dataset.task import DRJIT_THREADS
+    from render.truth import camera_truth
 
     dr.set_thread_count(DRJIT_THREADS)
-    points = []
-    for spp in (FULL_WARMUP_SPP, *FULL_SPP):
-        scene = full_resolution_scene(FULL_SCALE, spp)
-        start = time.perf_counter()
-        result = capture(scene, 1)
-        points.append({"spp": spp, "paths": camera_paths(scene), "passes": render_passes(scene),
-                       "seconds": round(time.perf_counter() - start, 1),
-                       "interactions": int(result.stats["interactions"]),
-                       "cameras": {c.name: [c.width_px, c.height_px] for c in scene.all_cameras()},
-                       "load_average": round(os.getloadavg()[0], 2)})
-    warm, first, second = points
-    if first["passes"] != second["passes"]:
-        raise ValueError(f"FULL_SPP: {FULL_SPP} must give the same number of passes at scale {FULL_SCALE}")
-    per_path = (second["seconds"] - first["seconds"]) / (second["paths"] - first["paths"])
-    per_pass = max(0.0, first["seconds"] - per_path * first["paths"]) / first["passes"]
-    compile_s = max(0.0, warm["seconds"] - per_path * warm["paths"] - per_pass * warm["passes"])
     full = full_resolution_scene()
-    seconds = compile_s + per_pass * render_passes(full) + per_path * camera_paths(full)
-    return {"measured": points, "compile_s": round(compile_s, 1), "s_per_pass": round(per_pass, 2),
-            "full_passes": render_passes(full), "us_per_path": round(1e6 * per_path, 2),
-            "interactions_per_path": round(points[-1]["interactions"] / points[-1]["paths"], 1),
+    one_band = full.with_overrides(paths={"render.bands_nm": [full.render.bands_nm[len(full.render.bands_nm) // 2]]})
+    start = time.perf_counter()
+    for camera in full.all_cameras():
+        camera_truth(full, camera)
+    truth_s = time.perf_counter() - start
+    points = []
+    for spp in (FULL_WARMUP_SPP, FULL_SPP):
+        start = time.perf_counter()
+        result = capture(one_band, 1, spp=spp)
+        points.append({"spp": spp, "bands": 1, "paths": camera_paths(one_band) // one_band.render.spp * spp,
+                       "seconds": round(time.perf_counter() - start, 1),
+                       "interactions": int(result.stats["interactions"]), "load_average": round(os.getloadavg()[0], 2)})
+    warm, measured = points
+    render_s = max(0.0, measured["seconds"] - truth_s)  # 8 spp, one band, kernels cached
+    compile_s = max(0.0, warm["seconds"] - truth_s - render_s * FULL_WARMUP_SPP / FULL_SPP)
+    bands = len(full.render.bands_nm)
+    seconds = bands * compile_s + truth_s + bands * render_s * full.render.spp / FULL_SPP
+    return {"measured": points, "truth_s": round(truth_s, 1), "compile_s_per_band": round(compile_s, 1),
+            "render_s_per_band_at_measured_spp": round(render_s, 1),
+            "interactions_per_path": round(measured["interactions"] / measured["paths"], 1),
             "full_paths": camera_paths(full),
             "full_cameras": {c.name: [c.width_px, c.height_px] for c in full.all_cameras()},
             "full_spp": full.render.spp, "full_bands_nm": full.render.bands_nm,
@@ -205,18 +190,18 @@ def to_markdown(report: dict) -> str:
     full = report.get("full_resolution")
     if full:
         cams = ", ".join(f"{n} {w}x{h}" for n, (w, h) in full["full_cameras"].items())
-        measured = "; ".join(f"{p['spp']} spp: {p['paths']} paths, {p['interactions']:.3g} interactions in "
+        measured = "; ".join(f"{p['spp']} spp: {p['paths']:.3g} paths, {p['interactions']:.3g} interactions in "
                              f"{p['seconds']} s (load {p['load_average']})" for p in full["measured"])
         lines += [
             f"## One full-resolution SWIR + TOF + stereo sample (estimate; {full['measured_utc']})",
             "",
             f"Cameras {cams}, {full['full_spp']} spp, bands {full['full_bands_nm']} nm: "
-            f"{full['full_paths']:.3g} camera paths. "
-            f"Measured at 1/4 resolution per axis: {measured}. Model: {full['compile_s']} s once (kernel compilation) "
-            f"+ {full['s_per_pass']} s per render pass ({full['full_passes']} at full size) + {full['us_per_path']} us "
-            f"per path ({full['interactions_per_path']} interactions per path), so one sample takes "
-            f"**~{full['estimated_sample_s'] / 3600:.1f} h** on one core: **{full['samples_per_hour_1_worker']} "
-            "samples/hour with 1 worker, "
+            f"{full['full_paths']:.3g} camera paths. Measured at full resolution with one band: {measured}; "
+            f"truth {full['truth_s']} s. Per band: {full['compile_s_per_band']} s kernel compilation, "
+            f"{full['render_s_per_band_at_measured_spp']} s rendering at {FULL_SPP} spp "
+            f"({full['interactions_per_path']} interactions per path). One sample at {full['full_spp']} spp and "
+            f"{len(full['full_bands_nm'])} bands: **~{full['estimated_sample_s'] / 3600:.1f} h** on one core, "
+            f"**{full['samples_per_hour_1_worker']} samples/hour with 1 worker, "
             f"{full['samples_per_hour_2_workers']} with 2**.",
             "",
         ]

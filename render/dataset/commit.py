@@ -6,6 +6,7 @@ their line, is deleted (its sample is redone), and so are leftover temporary fol
 """
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Mapping
 
@@ -23,13 +24,13 @@ def commit_sample(store: Store, record: Record, files: Mapping[str, bytes]) -> R
     files' hashes filled in); a skipped record only gets its line. Returns the appended record."""
     if record.status == "ok":
         entries = {name: file_entry(data) for name, data in sorted(files.items())}
-        record = Record(**{**record.__dict__, "files": entries})
+        record = dataclasses.replace(record, files=entries)
         store.write_tree(record.id, files, f"{TEMP_PREFIX}{record.id}-{os.getpid()}")
     append_record(store, record)
     return record
 
 
-def file_problems(store: Store, record: Record, check_hashes: bool = True) -> list[str]:
+def file_problems(store: Store, record: Record) -> list[str]:
     """What is wrong with the folder of an "ok" record: missing, unexpected, resized or changed files."""
     if not store.isdir(record.id):
         return [f"{record.id}/: folder missing"]
@@ -41,7 +42,7 @@ def file_problems(store: Store, record: Record, check_hashes: bool = True) -> li
         size = store.size(rel)
         if size != expected["size"]:
             problems.append(f"{rel}: {size} bytes, the manifest says {expected['size']} (truncated or changed)")
-        elif check_hashes and file_entry(store.read_bytes(rel))["sha256"] != expected["sha256"]:
+        elif file_entry(store.read_bytes(rel))["sha256"] != expected["sha256"]:
             problems.append(f"{rel}: sha256 differs from the manifest")
     return problems
 

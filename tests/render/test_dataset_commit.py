@@ -1,5 +1,6 @@
 """Atomic sample commit, recovery after an interrupted run, and verify, on a local folder and on
 an fsspec memory:// store (synthetic files; no rendering)."""
+import dataclasses
 import json
 import uuid
 
@@ -47,7 +48,7 @@ def test_committed_samples_verify_clean_and_hash_ignores_completion_order(store)
     assert [r.id for r in records] == ["s000000", "s000001", "s000002"]
     assert records[0].files["cam/frame.png"]["size"] == 256 and not store.exists("s000001")
     assert dataset_hash(records) == dataset_hash(records[::-1])
-    changed = [records[0], records[1], Record(**{**records[2].__dict__, "files": {}})]
+    changed = [records[0], records[1], dataclasses.replace(records[2], files={})]
     assert dataset_hash(changed) != dataset_hash(records)
 
 
