@@ -24,6 +24,7 @@ forearm length).
 """
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from typing import Literal, Sequence
 
@@ -233,5 +234,6 @@ def tukey_pairs(frame: pd.DataFrame, factor: str, response: str, alpha: float = 
     """Tukey HSD (statsmodels) pairs of `factor` levels whose `response` means differ at `alpha`:
     (level a, level b, mean difference b - a, adjusted p)."""
     result = pairwise_tukeyhsd(frame[response].to_numpy(float), frame[factor].to_numpy(), alpha=alpha)
-    table = result.summary().data[1:]
-    return [(row[0], row[1], float(row[2]), float(row[3])) for row in table if row[-1]]
+    pairs = itertools.combinations(result.groupsunique.tolist(), 2)  # statsmodels' pair order
+    return [(a, b, float(d), float(p)) for (a, b), d, p, rejected in
+            zip(pairs, result.meandiffs, result.pvalues, result.reject) if rejected]
