@@ -63,7 +63,7 @@ class StudyRig:
     leds_per_bar: int = 6
     bar_length_mm: float = 25.0
     dermis_mm: float = 0.9
-    spp: int = 128
+    spp: int = 64
     similarity: bool = True
 
     def __post_init__(self) -> None:
