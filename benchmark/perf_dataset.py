@@ -5,7 +5,7 @@ Run ``python -m benchmark.perf_dataset``; prints a table and writes ``results/pe
 ``results/perf_dataset.md``. Every worker renders with one Dr.Jit thread (bit-reproducible samples,
 see ``render/dataset/task.py``), so K workers use K cores.
 
-1. Scaling: the same 6-sample dataset (bench-small, 160 x 128 px, 8 spp, no variation) generated with
+1. Scaling: the same 8-sample dataset (bench-small, 160 x 128 px, 8 spp, no variation) generated with
    ``--workers 1`` and ``--workers 2``; the two datasets must have the same hash.
 2. bench-small: the recipe command ``veinbench dataset generate --preset bench-small --out DIR --seed 0
    --workers 2`` (12 samples, 32 spp, Fitzpatrick I-VI, BMI 22-35, four bands).
@@ -38,9 +38,10 @@ from pathlib import Path
 import render.dataset as rd
 from render.dataset.recipes import recipe
 from scenes import Scene, load_scene
+from render.io import write_text
 
 RESULTS = Path(__file__).resolve().parent.parent / "results"
-SCALING = {"preset": "bench-small", "samples": 6, "seed": 3, "vary": "",
+SCALING = {"preset": "bench-small", "samples": 8, "seed": 3, "vary": "",
            "overrides": {"render.spp": 8}}
 SCALING_REPEATS = 2
 TARGET_SPEEDUP = 1.7
@@ -208,12 +209,6 @@ def to_markdown(report: dict) -> str:
     return "\n".join(lines)
 
 
-def _write_atomically(path: Path, text: str) -> None:
-    temporary = path.with_name(path.name + ".tmp")
-    temporary.write_text(text, encoding="utf-8")
-    os.replace(temporary, path)
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out-dir", type=Path, default=RESULTS, help="where the JSON and Markdown go")
@@ -229,11 +224,11 @@ def main(argv: list[str] | None = None) -> int:
     previous = json.loads(json_path.read_text()) if json_path.exists() else None
     report = run(parts, previous)
     args.out_dir.mkdir(parents=True, exist_ok=True)
-    _write_atomically(json_path, json.dumps(report, indent=2) + "\n")
+    write_text(json_path, json.dumps(report, indent=2) + "\n")
     if all(part in report for part in PARTS):
         markdown = to_markdown(report)
         print(markdown)
-        _write_atomically(args.out_dir / "perf_dataset.md", markdown)
+        write_text(args.out_dir / "perf_dataset.md", markdown)
     else:
         print(json.dumps({part: report[part] for part in parts}, indent=2))
     return 0

@@ -36,6 +36,7 @@ from detectors.geometry import (
     sr4000_calibration,
 )
 from detectors.geometry.synthetic import CylinderScene, camera_rays, look_at, render_needle
+from render.io import write_text
 
 RESULTS = Path(__file__).resolve().parent.parent / "results"
 #: Targets from the issue, for the 2-core development machine (ms, or Hz for SGBM).
@@ -159,12 +160,6 @@ def to_markdown(report: dict) -> str:
     return "\n".join(lines)
 
 
-def _write_atomically(path: Path, text: str) -> None:
-    temporary = path.with_name(path.name + ".tmp")
-    temporary.write_text(text, encoding="utf-8")
-    os.replace(temporary, path)
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=30, help="timed runs of the slower steps (default 30)")
@@ -176,8 +171,8 @@ def main(argv: list[str] | None = None) -> int:
     markdown = to_markdown(report)
     print(markdown)
     args.out_dir.mkdir(parents=True, exist_ok=True)
-    _write_atomically(args.out_dir / "perf_geometry.json", json.dumps(report, indent=2, ensure_ascii=False) + "\n")
-    _write_atomically(args.out_dir / "perf_geometry.md", markdown)
+    write_text(args.out_dir / "perf_geometry.json", json.dumps(report, indent=2, ensure_ascii=False) + "\n")
+    write_text(args.out_dir / "perf_geometry.md", markdown)
     return 0
 
 

@@ -50,6 +50,7 @@ from render.image import PER_MM2_TO_PER_M2, CameraRenderer
 from render.lights import PointLights
 from render.scene_optics import region_coefficients
 from render.slab import simulate_slab
+from render.io import write_text
 
 RESULTS = Path(__file__).resolve().parent.parent / "results"
 BAND_NM = 940.0
@@ -410,12 +411,6 @@ def _load(values) -> str:
     return "/".join(f"{v:.1f}" for v in values)
 
 
-def _write_atomically(path: Path, text: str) -> None:
-    temporary = path.with_name(path.name + ".tmp")
-    temporary.write_text(text, encoding="utf-8")
-    os.replace(temporary, path)
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--renders", type=int, default=4, help="independent renders per image configuration (>= 2)")
@@ -461,8 +456,8 @@ def main(argv: list[str] | None = None) -> int:
     markdown = to_markdown(report)
     print(markdown)
     args.out_dir.mkdir(parents=True, exist_ok=True)
-    _write_atomically(args.out_dir / "perf_render.json", json.dumps(report, indent=2, ensure_ascii=False) + "\n")
-    _write_atomically(args.out_dir / "perf_render.md", markdown)
+    write_text(args.out_dir / "perf_render.json", json.dumps(report, indent=2, ensure_ascii=False) + "\n")
+    write_text(args.out_dir / "perf_render.md", markdown)
     return 0
 
 

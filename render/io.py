@@ -16,6 +16,14 @@ def _temporary(path: Path) -> Path:
     return path.with_name(f".{path.name}.tmp-{os.getpid()}")
 
 
+def write_text(path: str | Path, text: str) -> None:
+    """UTF-8 text, written atomically."""
+    path = Path(path)
+    tmp = _temporary(path)
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
 def write_json(path: str | Path, data: Any) -> None:
     """JSON with sorted keys and a trailing newline."""
     path = Path(path)
