@@ -1,0 +1,327 @@
+"""`results/papers/README.md`: both papers' tables beside the synthetic numbers, with agree /
+disagree verdicts computed from the numbers and the reasons, and the list of figures."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from benchmark.studies.output import write_text
+
+from .paper2_tables import PAPER2_REFERENCE
+
+__all__ = ["readme", "verdict", "fmt"]
+
+_SCENE_TEST = {"fernandez2017-hand-dorsum": "1 (hand)", "fernandez2017-wrist": "2 (wrist)",
+               "fernandez2017-forearm": "3 (forearm)"}
+_METHOD = {"fernandez2017_max_curvature": "adapted max. curvature", "fernandez2017_kmeans": "k-means"}
+
+
+def fmt(value: Any, digits: int = 1, percent: bool = False) -> str:
+    """A number for a table: fixed digits, '–' for None/NaN, optionally ×100 with '%'."""
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "–"
+    if percent:
+        return f"{100 * value:.{digits}f} %"
+    return f"{value:.{digits}f}"
+
+
+def verdict(agrees: bool) -> str:
+    return "**agrees**" if agrees else "**disagrees**"
+
+
+def _table1(rows: list[dict[str, Any]]) -> list[str]:
+    lines = ["| test | method | TP (eq. 5) synthetic / paper | accuracy (eq. 6) synthetic / paper | "
+             "error rate (eq. 7) synthetic / paper | sensitivity | true vein share of scored pixels |",
+             "|---|---|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        lines.append(f"| {_SCENE_TEST.get(r['scene'], r['scene'])} | {_METHOD.get(r['method'], r['method'])} | "
+                     f"{fmt(r['tp_percent'])} / {fmt(r['paper_tp_percent'])} | "
+                     f"{fmt(r['accuracy_percent'])} / {fmt(r['paper_accuracy_percent'])} | "
+                     f"{fmt(r['error_rate_percent'])} / {fmt(r['paper_error_rate_percent'])} | "
+                     f"{fmt(r['sensitivity_percent'])} | {fmt(r['vein_fraction_percent'])} |")
+    return lines
+
+
+def _table1_verdicts(rows: list[dict[str, Any]]) -> list[str]:
+    by_scene: dict[str, dict[str, dict[str, Any]]] = {}
+    for r in rows:
+        by_scene.setdefault(r["scene"], {})[r["method"]] = r
+    pairs = [v for v in by_scene.values() if len(v) == 2]
+    mc, km = "fernandez2017_max_curvature", "fernandez2017_kmeans"
+    tp_order = sum(p[km]["tp_percent"] > p[mc]["tp_percent"] for p in pairs)
+    acc_order = sum(p[mc]["accuracy_percent"] > p[km]["accuracy_percent"] for p in pairs)
+    accuracies = [r["accuracy_percent"] for r in rows]
+    lines = [
+        f"- Paper: k-means has the much higher TP rate (72-87 % vs 16-22 %). Synthetic: k-means higher in "
+        f"{tp_order} of {len(pairs)} scenes: {verdict(tp_order == len(pairs))}.",
+        f"- Paper: maximum curvature has the slightly higher accuracy and lower error rate in every test. Synthetic: "
+        f"in {acc_order} of {len(pairs)} scenes: {verdict(acc_order == len(pairs))}.",
+        f"- Paper: accuracy 96-97 % everywhere. Synthetic: {fmt(min(accuracies))}-{fmt(max(accuracies))} %: "
+        f"{verdict(min(accuracies) >= 95.0)}.",
+    ]
+    return lines
+
+
+def _axis_rows(label: str, errors: dict[str, Any]) -> list[str]:
+    out = []
+    for axis in "xyz":
+        e = errors.get(axis)
+        if e is None:
+            out.append(f"| {label} | {axis} | – | – | – | – |")
+            continue
+        out.append(f"| {label} | {axis} | {fmt(e['min_abs_mm'])} | {fmt(e['max_abs_mm'])} | {fmt(e['mean_abs_mm'])} | "
+                   f"{fmt(e.get('bias_mm'))} |")
+    return out
+
+
+def _table2(table: dict[str, Any]) -> list[str]:
+    lines = ["| points | axis | min (mm) | max (mm) | mean abs. (mm) | signed bias (mm) |", "|---|---|---:|---:|---:|---:|"]
+    lines += _axis_rows("paper 1, 10 control points × 3 tests", table["paper"])
+    n = table["control_points"]["points"]
+    lines += _axis_rows(f"synthetic control points (n = {n})", table["control_points"])
+    lines += _axis_rows(f"synthetic, z after skin offset calibration ({fmt(table['skin_z_offset_mm'])} mm)",
+                        table["control_points_skin_calibrated"])
+    lines += _axis_rows(f"synthetic k-means vein pixels (n = {table['vein_pixels']['points']})", table["vein_pixels"])
+    return lines
+
+
+def _table2_verdicts(table: dict[str, Any]) -> list[str]:
+    ours, paper = table["control_points"], table["paper"]
+    if "x" not in ours:
+        return ["- No control point mapped to a valid TOF pixel."]
+    lines = []
+    for axis in "xyz":
+        ratio = ours[axis]["mean_abs_mm"] / paper[axis]["mean_abs_mm"]
+        lines.append(f"- {axis}: mean absolute error {fmt(ours[axis]['mean_abs_mm'])} mm vs the paper's "
+                     f"{fmt(paper[axis]['mean_abs_mm'])} mm ({fmt(ratio, 1)}×): {verdict(0.5 <= ratio <= 2.0)} "
+                     f"(agreement: within a factor 2).")
+    z_largest = ours["z"]["max_abs_mm"] >= max(ours["x"]["max_abs_mm"], ours["y"]["max_abs_mm"])
+    lines.append(f"- Paper: the largest errors are along z (optical axis, 9.9 mm). Synthetic: "
+                 f"{verdict(z_largest)}; the signed z bias is {fmt(ours['z']['bias_mm'])} mm (TOF surface deeper than "
+                 f"the skin when positive).")
+    return lines
+
+
+def _fraction_rows(summary: dict[str, Any]) -> list[str]:
+    ref_d, ref_p = PAPER2_REFERENCE["device_nir"], PAPER2_REFERENCE["phlebotomist"]
+    overall, test = summary["overall"], summary["nir_vs_visible"]
+    lines = ["| outcome | paper: device 940 nm | paper: phlebotomist | synthetic 940 nm | synthetic 470 nm | "
+             "NIR-only / VIS-only subjects | McNemar p |", "|---|---:|---:|---:|---:|---:|---:|"]
+    for key, label in (("at_least_1", "≥ 1 of 3 veins"), ("at_least_2", "≥ 2 of 3 veins"), ("all_3", "all 3 veins")):
+        lines.append(f"| {label} | {fmt(ref_d.get(key), percent=True)} | {fmt(ref_p.get(key), percent=True)} | "
+                     f"{fmt(overall['940'][key], percent=True)} | {fmt(overall['470'][key], percent=True)} | "
+                     f"{test[key]['nir_only']} / {test[key]['visible_only']} | {fmt(test[key]['p_value'], 3)} |")
+    return lines
+
+
+def _vein_rows(summary: dict[str, Any], n: int) -> list[str]:
+    ref = PAPER2_REFERENCE["device_nir"]["vein_counts"]
+    lines = ["| vein | paper: segmented, 940 nm (of 101) | synthetic 940 nm (of " + str(n) + ") | synthetic 470 nm |",
+             "|---|---:|---:|---:|"]
+    for name in summary["vein_counts"]["940"]:
+        lines.append(f"| {name.replace('_', ' ')} | {ref.get(name, '–')} | {summary['vein_counts']['940'][name]} | "
+                     f"{summary['vein_counts']['470'][name]} |")
+    return lines
+
+
+def _group_rows(summary: dict[str, Any]) -> list[str]:
+    lines = ["| group | n | 940 nm: ≥ 1 / ≥ 2 / all 3 | 470 nm: ≥ 1 / ≥ 2 / all 3 |", "|---|---:|---:|---:|"]
+    for kind, title in (("bmi", "BMI"), ("fitzpatrick", "Fitzpatrick")):
+        for group, nir in summary["groups"]["940"][kind].items():
+            vis = summary["groups"]["470"][kind][group]
+            cells = [" / ".join(fmt(f[k], 0, percent=True) for k in ("at_least_1", "at_least_2", "all_3")) for f in (nir, vis)]
+            lines.append(f"| {title} {group} | {nir['n']} | {cells[0]} | {cells[1]} |")
+    return lines
+
+
+def _regression_rows(summary: dict[str, Any]) -> list[str]:
+    lines = ["| band | mean γ | BMI coefficient (per kg/m²), p | Fitzpatrick coefficient (per type), p | adjusted R² |",
+             "|---|---:|---:|---:|---:|"]
+    for band, fit in summary["regression"].items():
+        c, p = fit["coefficients"], fit["p_values"]
+        lines.append(f"| {band} nm | {fmt(fit['mean_gamma'], 3)} | {fmt(c['bmi'], 4)}, p = {fmt(p['bmi'], 3)} | "
+                     f"{fmt(c['fitzpatrick'], 4)}, p = {fmt(p['fitzpatrick'], 3)} | {fmt(fit['r2_adjusted'], 2)} |")
+    lines.append("| paper (device, NIR) | – (Fig. 4a) | negative, p < 0.05 | negative, p < 0.05 | 0.69 |")
+    return lines
+
+
+def _paper2_verdicts(summary: dict[str, Any], n: int) -> list[str]:
+    overall, test, fits = summary["overall"], summary["nir_vs_visible"], summary["regression"]
+    nir_better = all(overall["940"][k] > overall["470"][k] and test[k]["p_value"] < 0.05
+                     for k in ("at_least_1", "at_least_2", "all_3"))
+    ref = PAPER2_REFERENCE["device_nir"]
+    counts = summary["vein_counts"]["940"]
+    order = sorted(counts, key=counts.get, reverse=True)
+    paper_order = sorted(ref["vein_counts"], key=ref["vein_counts"].get, reverse=True)
+    bmi_fit, fst_fit = fits["940"], fits["940"]
+    bmi_neg = bmi_fit["coefficients"]["bmi"] < 0 and bmi_fit["p_values"]["bmi"] < 0.05
+    fst_neg = fst_fit["coefficients"]["fitzpatrick"] < 0 and fst_fit["p_values"]["fitzpatrick"] < 0.05
+    return [
+        f"- NIR (940 nm) detects significantly more subjects' veins than visible light (470 nm) at ≥ 1, ≥ 2 and "
+        f"all 3 veins (paper: Supplementary Fig. 5d): {verdict(nir_better)}.",
+        f"- Fraction with ≥ 1 vein at 940 nm: {fmt(overall['940']['at_least_1'], percent=True)} vs the paper's "
+        f"{fmt(ref['at_least_1'], percent=True)}: {verdict(abs(overall['940']['at_least_1'] - ref['at_least_1']) <= 0.10)} "
+        f"(agreement: within 10 points); all 3 veins: {fmt(overall['940']['all_3'], percent=True)} vs "
+        f"{fmt(ref['all_3'], percent=True)}: {verdict(abs(overall['940']['all_3'] - ref['all_3']) <= 0.10)}.",
+        f"- Per-vein order at 940 nm: synthetic {' > '.join(order)}, paper {' > '.join(paper_order)}: "
+        f"{verdict(order == paper_order)}.",
+        f"- γ falls with BMI at 940 nm (paper: significant): coefficient {fmt(bmi_fit['coefficients']['bmi'], 4)} per "
+        f"kg/m², p = {fmt(bmi_fit['p_values']['bmi'], 3)}: {verdict(bmi_neg)}.",
+        f"- γ falls with Fitzpatrick type at 940 nm (paper: significant): coefficient "
+        f"{fmt(fst_fit['coefficients']['fitzpatrick'], 4)} per type, p = {fmt(fst_fit['p_values']['fitzpatrick'], 3)}: "
+        f"{verdict(fst_neg)}.",
+    ]
+
+
+def readme(path: str | Path, paper1: dict[str, Any], paper2: dict[str, Any], context: dict[str, Any]) -> None:
+    """Write the README (module docstring) from the two JSON documents of `reproduce`."""
+    s1, s2 = paper1["settings"], paper2["settings"]
+    summary = paper2["summary"]
+    n = len(paper2["subjects"])
+    rule = s2["rule"]
+    pop = s2["population"]
+    quick = ("\n> **Quick run** (`--quick`): tiny sizes for tests; these numbers only show that the pipeline runs.\n"
+             if context["quick"] else "")
+    lines = [
+        "# Reproducing paper 1 (Fernández & Armada 2017) and paper 2 (Chen et al. 2013) on synthetic data",
+        quick,
+        "Regenerate everything in this folder with one command (from the repository root):",
+        "",
+        "```",
+        "veinbench papers --out results/papers          # the committed run",
+        "veinbench papers --out /tmp/papers --quick     # a tiny smoke run (~2 min)",
+        "```",
+        "",
+        f"This run: {fmt(context['seconds'] / 60)} min on `{context['machine']}` (code {context['code_version']}); "
+        f"paper 1 {fmt(paper1['seconds'])} s, paper 2 {fmt(paper2['seconds'])} s. Numbers: `paper1.json`, `paper2.json` "
+        "(settings, tables, every subject). The renders are Monte Carlo path tracing with the similarity relation "
+        "(error ≤ ~1 %, `results/interface_error.md`), one band at the LED peak (the monochromatic limit of the "
+        "LED × filter × QE quadrature).",
+        "",
+        "## How the synthetic images are made (both papers)",
+        "",
+        "A vein 3-5 mm under the skin darkens the diffuse image by only a few per cent, while one Monte Carlo camera "
+        "path has a relative standard deviation of ~0.8: at the samples per pixel we can afford (8-16), each pixel "
+        "carries 20-30 % render noise, ten times a real camera's shot noise. So every scene is rendered twice from "
+        "the same random numbers, with and without veins (`benchmark/papers/twin_render.py`): the paths that miss "
+        "the veins are identical, so the ratio with/without is exactly 1 off the veins and holds the vein shadow; "
+        "the low-noise image is the smoothed vein-free image times the smoothed shadow map "
+        f"(paper 1: {s1['background_sigma_mm']} mm and {s1['attenuation_sigma_mm']} mm; paper 2: "
+        f"{s2['background_sigma_mm']} mm and {s2['attenuation_sigma_mm']} mm Gaussians on the skin). The sensor models "
+        "(EMVA 1288) then add real camera noise.",
+        "",
+        "## Paper 1: SWIR + TOF vein localisation (Fernández & Armada 2017)",
+        "",
+        f"Scenes `{', '.join(s1['scenes'])}`; SWIR at {s1['swir_scale']:g} × 636×508 px, {s1['swir_spp']} spp; "
+        f"TOF SR4000 176×144 px, {s1['tof_spp']} spp, {1000 * s1['tof_exposure_s']:.1f} ms integration. Detection: "
+        "`fernandez2017_max_curvature` and `fernandez2017_kmeans` on the whole SWIR frame (Otsu, 10/15 px background "
+        "dilations, CLAHE, 1 % saturation; pixel lengths × the SWIR scale). Scored as the paper did, inside the "
+        "segmentation's own mask (the AND of its two masks), but against the exact geometric vein mask (pixels whose "
+        "ray meets a vein tube) instead of hand labels.",
+        "",
+        "### Table 1: detection performance (per cent)",
+        "",
+        *_table1(paper1["table1"]),
+        "",
+        "Test 3's TP rates are not legible in the stored text of the paper (–).",
+        "",
+        *_table1_verdicts(paper1["table1"]),
+        "",
+        "Why: (1) our vein contrast is low: the preset veins lie 3-3.7 mm deep (under the hand's 2.2 mm dermis, or in "
+        "the forearm fat) and their rendered shadows are a few per cent, weaker than the illumination fall-off across "
+        "the limb, so the 3-cluster k-means labels the darker limb edges as its 'vein' cluster (its sensitivity is "
+        "high, its TP rate low) while the paper's SWIR images showed veins as the darkest structures; (2) the truth "
+        "is the exact vein-tube projection, thinner than the diffuse shadow a labeller marks, so every method's TP "
+        "rate is penalised for the shadow's halo; (3) the accuracy is dominated by the true-negative pixels: our "
+        "scored regions are small crops of the limb where veins cover 7-15 % of the pixels, so any false "
+        "positive area costs more accuracy than in the paper's frames.",
+        "",
+        "Figure: `paper1_segmentations.png` (frame, truth, both segmentations per scene).",
+        "",
+        "### Table 2: position errors of the 3-D registered data",
+        "",
+        f"Registration: {paper1['registration']['pairs']} control-point pairs over the scenes (the paper: 5 pairs in "
+        f"each of 20 scenes), hand-picking error σ = {s1['picking_sigma_px']} px, RANSAC with scale "
+        f"(ε = {s1['ransac_threshold_px']} px): {paper1['registration']['inliers']} inliers, scale "
+        f"{fmt(paper1['registration']['scale'], 3)}, rotation {fmt(math.degrees(paper1['registration']['rotation_rad']), 2)}°. "
+        f"Then {s1['control_points_per_scene']} further control points per scene (the paper's ten measured points) "
+        "are mapped from their SWIR pixel onto the TOF xyz image and compared with their true position in the TOF "
+        "camera frame (x ≈ across the limb, y ≈ along it, z = the TOF optical axis).",
+        "",
+        *_table2(paper1["table2"]),
+        "",
+        *_table2_verdicts(paper1["table2"]),
+        "",
+        "Why: the TOF camera sees light that travelled under the skin, so the phase of the return is delayed and "
+        "the measured surface lies 1-2 cm too deep at 850 nm in our renderer (the signed z bias above); a distance "
+        "calibration on a white target, as the paper did ([33]), does not remove it, a calibration on skin does "
+        "(the calibrated row subtracts the mean z error of the registration points). Along each TOF pixel ray a too-long "
+        "distance also shifts x and y in proportion to the ray's slope (the TOF camera sits 90 mm beside the SWIR "
+        "camera), which is most of the synthetic x error. The 2-D similarity from the control points is exact only "
+        "for skin at the depth of the points it was fitted to, so on the curved wrist and forearm points off the "
+        "limb's crest map to neighbouring TOF pixels and, near the silhouette, onto the table (flying pixels), the "
+        "maximum errors. The paper's smaller z errors suggest its surface sat closer to its calibration, or that "
+        "real skin delays the 850 nm return less than our tissue model.",
+        "",
+        "Figure: `paper1_position_errors.png`.",
+        "",
+        "## Paper 2: NIR vs visible vein detection over a virtual population (Chen et al. 2013)",
+        "",
+        f"{n} subjects (seed {s2['seed']}): Fitzpatrick type uniform over {pop['fitzpatrick_types']}; BMI normal "
+        f"{pop['bmi_mean']} ± {pop['bmi_sd']} kg/m² clipped to {list(pop['bmi_range'])}; each vein at its own depth, its "
+        f"centre at a uniform fraction {list(pop['depth_fraction_range'])} of the room the subcutaneous fat leaves it "
+        "(so veins deepen with BMI, as Park et al. 2023 measured: 4.81 ± 2.17 mm), the fat thickness from the "
+        "materials BMI model but at least the widest vein plus margins (scenes refuses a vein that crosses a layer). "
+        "Age and sex are not modelled (nothing in the renderer depends on them; the paper found no effect). Each "
+        f"subject's `chen2013-forearm-acf` scene is imaged at 940 nm and at 470 nm (LEDs moved to the band; the "
+        f"850-1060 nm filter replaced by a {s2['visible_filter_fwhm_nm']:g} nm wide one at 470 nm) by the left stereo "
+        f"camera at {s2['scale']:g} × 752×480 px, {s2['spp']} spp, auto-exposure capped at "
+        f"{1000 * s2['max_exposure_s']:.1f} ms. The stereo pair's 3-D reconstruction is not run (twice the rendering).",
+        "",
+        "**What counts as detected** (`benchmark/papers/vein_detection.py`). Running the paper's segmentation chain "
+        "on these renders measured the render noise and the limb's edges rather than the veins (during development "
+        "its skeleton covered the true vein lines about as often as the same lines in the vein-free twin image), so "
+        "detection is decided by a known-location observer from two rendered quantities: each vein's shadow "
+        "δ = 1 − Σ(with veins)/Σ(without) over the pixels that see it (± its Monte Carlo error), and in 1 cm steps "
+        "along its centreline (the phlebotomist's markers) the sensor noise at the device's full resolution. A step is "
+        f"detected when δ − {rule['mc_sigmas']:g} SE_MC ≥ max({100 * rule['min_contrast']:g} %, {rule['rose_k']:g} × "
+        "the photon-noise SE). The contrast threshold is the one free parameter (ASSUMPTION: skin texture and shading, "
+        "absent from our renders, hide fainter veins); `paper2_threshold.png` shows every outcome against it. "
+        "γ = detected path / forearm length "
+        f"({fmt(summary['forearm_length_mm'], 0)} mm).",
+        "",
+        "### Detection across the population (paper: Results and Supplementary Fig. 5d)",
+        "",
+        *_fraction_rows(summary),
+        "",
+        "The paper gives no '≥ 2 veins' number and its visible-light percentages only as a figure.",
+        "",
+        *_vein_rows(summary, n),
+        "",
+        "### Trends with BMI and skin type (paper: Fig. 4a, Supplementary Fig. 5b-c)",
+        "",
+        *_group_rows(summary),
+        "",
+        *_regression_rows(summary),
+        "",
+        *_paper2_verdicts(summary, n),
+        "",
+        "Why: at 470 nm blood and melanin absorb strongly and scattering is high, so light returns from the first "
+        "~0.5 mm and the rendered shadow of a vein 3 mm or deeper is ~0 (`paper2_shadows.png`): nothing is detected "
+        "whatever the subject, which is the paper's NIR-over-visible finding taken to its limit. At 940 nm the shadow "
+        "falls from ~5 % at 3 mm to < 1 % at 5-6 mm, and depth grows with BMI in our population, so detection and γ "
+        "fall with BMI as in the paper. Skin type barely matters in our model: melanin absorbs little at 940 nm, it "
+        "sits in a 75 µm epidermis crossed by all light alike (so it scales the image, not the vein contrast), and the "
+        "auto-exposure restores the photon budget; the paper's skin-type effect at NIR must come from something we do "
+        "not model (darker skin needing a gain the device lacked, or anatomical differences). Our absolute rates are "
+        "below the paper's because our shadows are weak (the model's dermis and fat scatter and absorb more between "
+        "the vein and the camera than the veins the device saw, or the subjects' veins were shallower and wider, "
+        "e.g. under a tourniquet) and because the rule needs the whole threshold contrast.",
+        "",
+        "Figures: `paper2_detection.png` (fractions), `paper2_trends.png` (γ vs BMI and type), `paper2_groups.png` "
+        "(fractions by BMI and type group), `paper2_shadows.png` (rendered shadow vs depth), `paper2_threshold.png` "
+        "(outcomes vs the contrast threshold), `paper2_frames.png` (visible and NIR frames of four subjects).",
+        "",
+    ]
+    write_text(path, "\n".join(lines))
