@@ -67,7 +67,7 @@ class Paper1Settings:
     attenuation_sigma_mm: float = 1.5
     registration_pairs: int = 100
     picking_sigma_px: float = 0.5
-    ransac_threshold_px: float = 2.0
+    ransac_threshold_px: float = 6.0
     control_points_per_scene: int = 10
     seed: int = 2017
 

@@ -1,0 +1,85 @@
+"""`veinbench papers --quick` end to end on tiny data: the vein-free twin's common random numbers,
+the physical NIR-over-visible finding on the same subjects, and the written tables and figures."""
+import json
+
+import numpy as np
+import pytest
+
+from benchmark.papers.paper1 import Paper1Settings, paper1_scene
+from benchmark.papers.reproduce import quick_settings, reproduce
+from benchmark.papers.twin_render import render_twin, smooth_in_roi
+from render.cli import scaled_camera
+from render.truth import camera_truth
+
+FIGURES = ("paper1_segmentations", "paper1_position_errors", "paper2_detection", "paper2_trends", "paper2_groups",
+           "paper2_shadows", "paper2_threshold", "paper2_frames")
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("papers")
+    return out, reproduce(out, quick_settings(), log=lambda message: None)
+
+
+def test_twin_shares_every_path_that_misses_the_veins():
+    """Same seed with and without veins: pixels whose light never met a vein are bit-identical, the
+    vein pixels are darker, and the estimate is the product of the two smoothed factors."""
+    scene = paper1_scene("fernandez2017-hand-dorsum", Paper1Settings())
+    camera = scaled_camera(next(c for c in scene.cameras if c.kind == "swir"), 0.25)
+    truth = camera_truth(scene, camera)
+    twin = render_twin(scene, camera, truth, 940.0, spp=16, seed=9)
+    skin = truth.roi
+    same = twin.with_veins[skin] == twin.without_veins[skin]
+    assert same.mean() > 0.3, same.mean()
+    vein = (truth.vein_id > 0) & skin
+    ratio = twin.with_veins[vein] / twin.without_veins[vein]
+    assert ratio.mean() < 1 - 3 * ratio.std(ddof=1) / np.sqrt(ratio.size)
+    np.testing.assert_allclose(twin.radiance[skin], (twin.background * twin.attenuation)[skin], rtol=1e-12)
+    assert np.all(twin.attenuation[~skin] == 1.0)
+
+
+def test_smoothing_inside_the_roi_ignores_what_lies_outside():
+    roi = np.zeros((20, 30), bool)
+    roi[4:16, 5:25] = True
+    image = np.where(roi, 2.5, 1000.0)
+    smoothed = smooth_in_roi(image, roi, 3.0)
+    np.testing.assert_allclose(smoothed[roi], 2.5, rtol=1e-12)
+    assert np.all(smoothed[~roi] == 1000.0)
+    with pytest.raises(ValueError, match="sigma_px"):
+        smooth_in_roi(image, roi, -1.0)
+
+
+def test_nir_detects_more_veins_than_visible_on_the_same_subjects(quick):
+    """Paper 2's finding: at 470 nm the light returns from the first ~0.5 mm, so veins 3 mm or deeper
+    cast no shadow and none is detected; at 940 nm the shallow ones are."""
+    _, docs = quick
+    subjects = docs["paper2"]["subjects"]
+    detected = {band: sum(v["detected_mm"] > 0 for r in subjects for v in r["bands"][band]["veins"].values())
+                for band in ("940", "470")}
+    assert detected["940"] > detected["470"] == 0, detected
+    gain, variance = [], []
+    for r in subjects:
+        for name, nir in r["bands"]["940"]["veins"].items():
+            vis = r["bands"]["470"]["veins"][name]
+            assert vis["shadow"] < 0.005, (r["index"], name, vis)
+            if r["layers_mm"][name] < 3.5:  # the veins 940 nm light reaches at 4 spp
+                gain.append(nir["shadow"] - vis["shadow"])
+                variance.append(nir["shadow_se"] ** 2 + vis["shadow_se"] ** 2)
+    assert len(gain) >= 2
+    assert np.mean(gain) > 3 * np.sqrt(np.sum(variance)) / len(gain), (gain, variance)
+
+
+def test_outputs_hold_both_papers_tables_and_figures(quick):
+    out, docs = quick
+    for name in FIGURES:
+        data = (out / f"{name}.png").read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000, name
+    on_disk = json.loads((out / "paper1.json").read_text())
+    assert on_disk["table1"] == json.loads(json.dumps(docs["paper1"]["table1"]))
+    readme = (out / "README.md").read_text()
+    for row in docs["paper1"]["table1"]:
+        assert f"{row['tp_percent']:.1f} / {row['paper_tp_percent']:.1f}" in readme  # ours beside the paper's
+    overall = docs["paper2"]["summary"]["overall"]
+    assert f"| ≥ 1 of 3 veins | 98.0 % | 75.2 % | {100 * overall['940']['at_least_1']:.1f} %" in readme
+    assert "veinbench papers --out results/papers" in readme and "Quick run" in readme
+    assert len(docs["paper2"]["subjects"]) == quick_settings().paper2.population.size
