@@ -46,6 +46,7 @@ from scenes import Camera, Scene
 
 from .frames import expose
 from .twin_render import render_twin
+from .vein_detection import vein_shadow
 
 __all__ = ["PAPER1_SCENES", "METHODS", "Paper1Settings", "SceneResult", "PairSet", "paper1_scene", "detection_scores",
            "registration_pairs", "register_tof_to_swir", "run_paper1"]
@@ -67,6 +68,7 @@ class Paper1Settings:
     attenuation_sigma_mm: float = 1.5
     registration_pairs: int = 100
     picking_sigma_px: float = 0.5
+    #: ε of eq. (4) in SWIR px: 3 × the picking error once the TOF's is scaled by f_swir / f_tof (~3.8)
     ransac_threshold_px: float = 6.0
     control_points_per_scene: int = 10
     seed: int = 2017
@@ -99,7 +101,8 @@ class Paper1Settings:
 
 @dataclass(frozen=True)
 class SceneResult:
-    """One scene: Table 1 rows (method -> scores), the true vein fraction of the scored pixels, and
+    """One scene: Table 1 rows (method -> scores, the true vein share of the scored pixels and the
+    rendered vein shadow 1 − ΣR/ΣT over the vein pixels, per cent), and
     for Table 2 the mapped and true control points and vein pixels (TOF frame, mm); the frame and
     segmentations for figures."""
 
@@ -205,7 +208,9 @@ def _image_scene(scene: Scene, settings: Paper1Settings, seed: np.random.SeedSeq
                        settings.attenuation_sigma_mm)
     _, image = expose(scene, swir, twin.radiance, band, swir.exposure_s, np.random.default_rng(noise_seed))
     shot = capture(scene, tof_seed, spp=settings.tof_spp, cameras=[tof.name])
-    return {"swir": swir, "tof": tof, "truth": truth, "image": image, "tof_capture": shot.cameras[tof.name]}
+    shadow, _ = vein_shadow(twin.with_veins, twin.without_veins, (truth.vein_id > 0) & truth.roi)
+    return {"swir": swir, "tof": tof, "truth": truth, "image": image, "tof_capture": shot.cameras[tof.name],
+            "shadow": shadow}
 
 
 def run_paper1(settings: Paper1Settings, progress: Callable[[str], None] | None = None
@@ -241,6 +246,7 @@ def run_paper1(settings: Paper1Settings, progress: Callable[[str], None] | None 
                                                                              detector.params)])
             detection[method] = {**detection_scores(found.mask, truth.vein_id > 0, roi),
                                  "vein_fraction_percent": 100 * float(np.mean((truth.vein_id > 0)[roi])),
+                                 "vein_shadow_percent": 100 * item["shadow"],
                                  "scored_pixels": int(roi.sum())}
             masks[method] = found.mask & roi
         points = control_points(scene, truths[index], settings.control_points_per_scene,

@@ -32,14 +32,16 @@ def verdict(agrees: bool) -> str:
 
 def _table1(rows: list[dict[str, Any]]) -> list[str]:
     lines = ["| test | method | TP (eq. 5) synthetic / paper | accuracy (eq. 6) synthetic / paper | "
-             "error rate (eq. 7) synthetic / paper | sensitivity | true vein share of scored pixels |",
-             "|---|---|---:|---:|---:|---:|---:|"]
+             "error rate (eq. 7) synthetic / paper | sensitivity | true vein share of scored pixels | "
+             "rendered vein shadow |",
+             "|---|---|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         lines.append(f"| {_SCENE_TEST.get(r['scene'], r['scene'])} | {_METHOD.get(r['method'], r['method'])} | "
                      f"{fmt(r['tp_percent'])} / {fmt(r['paper_tp_percent'])} | "
                      f"{fmt(r['accuracy_percent'])} / {fmt(r['paper_accuracy_percent'])} | "
                      f"{fmt(r['error_rate_percent'])} / {fmt(r['paper_error_rate_percent'])} | "
-                     f"{fmt(r['sensitivity_percent'])} | {fmt(r['vein_fraction_percent'])} |")
+                     f"{fmt(r['sensitivity_percent'])} | {fmt(r['vein_fraction_percent'])} | "
+                     f"{fmt(r['vein_shadow_percent'])} |")
     return lines
 
 
@@ -173,6 +175,53 @@ def _paper2_verdicts(summary: dict[str, Any], n: int) -> list[str]:
         f"{verdict(fst_neg)}.",
     ]
 
+_DEPTH_BINS_MM = ((0.0, 3.2), (3.2, 4.0), (4.0, 5.0), (5.0, math.inf))
+
+
+def _shadow_rows(records: list[dict[str, Any]]) -> list[str]:
+    """Median rendered shadow (and median Monte Carlo SE) by vein depth, per band."""
+    lines = ["| vein centre depth | veins | 940 nm: median δ (median SE) | 470 nm: median δ (median SE) |",
+             "|---|---:|---:|---:|"]
+    for lo, hi in _DEPTH_BINS_MM:
+        cells, count = [], 0
+        for band in ("940", "470"):
+            values = [(v["shadow"], v["shadow_se"]) for r in records for name, v in r["bands"][band]["veins"].items()
+                      if lo <= r["layers_mm"][name] < hi and v["visible_mm"] > 0 and math.isfinite(v["shadow"])]
+            count = len(values)
+            if values:
+                shadow, se = (sorted(x)[len(x) // 2] for x in zip(*values))
+                cells.append(f"{100 * shadow:.2f} % ({100 * se:.2f} %)")
+            else:
+                cells.append("–")
+        label = f"< {hi:g} mm" if lo == 0 else (f">= {lo:g} mm" if math.isinf(hi) else f"{lo:g}-{hi:g} mm")
+        lines.append(f"| {label} | {count} | {cells[0]} | {cells[1]} |")
+    return lines
+
+
+def _population_facts(records: list[dict[str, Any]], summary: dict[str, Any], rule: dict[str, Any],
+                      max_exposure_s: float) -> list[str]:
+    """Numbers the explanation rests on: the photon-budget term, BMI by skin-type group, and the
+    threshold at which the paper's '≥ 1 vein' fraction would be reached."""
+    thresholds = [v["threshold"] for r in records for b in r["bands"].values() for v in b["veins"].values()
+                  if math.isfinite(v["threshold"])]
+    lowest = min(b["skin_electrons"] for r in records for b in r["bands"].values())
+    capped = sum(b["exposure_s"] >= max_exposure_s * (1 - 1e-9) for r in records for b in r["bands"].values())
+    groups = []
+    for group in ((1, 2), (3, 4), (5, 6)):
+        bmi = [r["bmi"] for r in records if r["fitzpatrick"] in group]
+        if bmi:
+            groups.append(f"{'-'.join(('I', 'II', 'III', 'IV', 'V', 'VI')[t - 1] for t in group)}: {sum(bmi) / len(bmi):.1f}")
+    sweep = summary["threshold_sweep"]
+    reach = [t for t, f in zip(sweep["threshold"], sweep["at_least_1"]) if f >= PAPER2_REFERENCE["device_nir"]["at_least_1"]]
+    return [
+        f"- Photon budget: the lowest median skin signal was {lowest:.0f} e- per pixel ({capped} band images at the "
+        f"exposure cap); the rule's threshold ranged {100 * min(thresholds):.2f}-{100 * max(thresholds):.2f} %, so the "
+        f"{100 * rule['min_contrast']:g} % contrast threshold, not the sensor noise, decided every step.",
+        f"- Mean BMI by skin-type group (kg/m²): {', '.join(groups)}.",
+        "- The paper's ≥ 1 vein fraction (98 %) would be reached with a contrast threshold of "
+        + (f"{100 * max(reach):.2f} % or less (without the Monte Carlo term)." if reach else "none of those swept."),
+    ]
+
 
 def readme(path: str | Path, paper1: dict[str, Any], paper2: dict[str, Any], context: dict[str, Any]) -> None:
     """Write the README (module docstring) from the two JSON documents of `reproduce`."""
@@ -228,8 +277,8 @@ def readme(path: str | Path, paper1: dict[str, Any], paper2: dict[str, Any], con
         "",
         *_table1_verdicts(paper1["table1"]),
         "",
-        "Why: (1) our vein contrast is low: the preset veins lie 3-3.7 mm deep (under the hand's 2.2 mm dermis, or in "
-        "the forearm fat) and their rendered shadows are a few per cent, weaker than the illumination fall-off across "
+        "Why: (1) our vein contrast is low: the preset veins lie 2.2-3.7 mm deep (under the hand's 2.2 mm dermis, or in "
+        "the wrist and forearm fat) and their rendered shadows (last column) are a few per cent, weaker than the illumination fall-off across "
         "the limb, so the 3-cluster k-means labels the darker limb edges as its 'vein' cluster (its sensitivity is "
         "high, its TP rate low) while the paper's SWIR images showed veins as the darkest structures; (2) the truth "
         "is the exact vein-tube projection, thinner than the diffuse shadow a labeller marks, so every method's TP "
@@ -307,14 +356,23 @@ def readme(path: str | Path, paper1: dict[str, Any], paper2: dict[str, Any], con
         "",
         *_paper2_verdicts(summary, n),
         "",
+        "Rendered shadows by depth (`paper2_shadows.png`):",
+        "",
+        *_shadow_rows(paper2["subjects"]),
+        "",
+        *_population_facts(paper2["subjects"], summary, rule, s2["max_exposure_s"]),
+        "",
         "Why: at 470 nm blood and melanin absorb strongly and scattering is high, so light returns from the first "
-        "~0.5 mm and the rendered shadow of a vein 3 mm or deeper is ~0 (`paper2_shadows.png`): nothing is detected "
+        "~0.5 mm and the rendered shadow of a vein 3 mm or deeper is ~0 (table above): nothing is detected "
         "whatever the subject, which is the paper's NIR-over-visible finding taken to its limit. At 940 nm the shadow "
-        "falls from ~5 % at 3 mm to < 1 % at 5-6 mm, and depth grows with BMI in our population, so detection and γ "
-        "fall with BMI as in the paper. Skin type barely matters in our model: melanin absorbs little at 940 nm, it "
+        "falls by about half per millimetre of depth, and depth grows with BMI in our population, so detection and γ "
+        "fall with BMI as in the paper. Skin type does not matter in our model: melanin absorbs little at 940 nm, it "
         "sits in a 75 µm epidermis crossed by all light alike (so it scales the image, not the vein contrast), and the "
-        "auto-exposure restores the photon budget; the paper's skin-type effect at NIR must come from something we do "
-        "not model (darker skin needing a gain the device lacked, or anatomical differences). Our absolute rates are "
+        "auto-exposure restores the photon budget; the differences between skin-type groups in the table follow "
+        "their mean BMI (above), and the paper's skin-type effect at NIR must come from something we do not model "
+        "(darker skin needing a gain the device lacked, or anatomical differences). Detection is all or nothing per "
+        "vein (a vein keeps its depth along its length and the photon budget never limits), so γ takes few values. "
+        "Our absolute rates are "
         "below the paper's because our shadows are weak (the model's dermis and fat scatter and absorb more between "
         "the vein and the camera than the veins the device saw, or the subjects' veins were shallower and wider, "
         "e.g. under a tourniquet) and because the rule needs the whole threshold contrast.",
