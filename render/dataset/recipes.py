@@ -27,8 +27,13 @@ class Recipe:
 
 
 RECIPES = {
+    # 96 x 80 px (the preset's 160 x 128 field of view at 0.6x) at 256 spp with the similarity
+    # relation: ~4 % Monte Carlo noise per pixel, so detectors see veins rather than render noise
     "bench-small": Recipe(vary="fitzpatrick=I..VI,bmi=22..35,band=940|1050|1300|1550", samples=12,
-                          overrides={"render.spp": 32, "cameras[0].exposure_s": 1.5e-5}),
+                          overrides={"render.spp": 256, "render.similarity": True, "cameras[0].exposure_s": 1.5e-5,
+                                     "cameras[0].width_px": 96, "cameras[0].height_px": 80,
+                                     "cameras[0].fx": 360.0, "cameras[0].fy": 360.0,
+                                     "cameras[0].cx": 47.5, "cameras[0].cy": 39.5}),
 }
 
 

@@ -25,7 +25,8 @@ from render.dataset.vary import parse_vary
 from scenes import load_scene
 
 TINY = {"cameras[0].width_px": 32, "cameras[0].height_px": 24, "cameras[0].cx": 16, "cameras[0].cy": 12,
-        "cameras[0].fx": 120, "cameras[0].fy": 120, "cameras[0].exposure_s": 1e-5, "render.spp": 8}
+        "cameras[0].fx": 120, "cameras[0].fy": 120, "cameras[0].exposure_s": 1e-5, "render.spp": 8,
+        "render.similarity": True}  # every setting of the bench-small recipe, so CLI and API runs agree
 N = 6
 
 

@@ -48,7 +48,7 @@ CASES = {
     ),
     "vein outside the patch": (
         _vein(0, points=[[-8.0, -20.0, 2.0], [-25.0, 20.0, 2.0]]),
-        r"veins\[0\] \('shallow'\): centreline point .* outside the site extent x in \[-20, 20\]",
+        r"veins\[0\] \('shallow'\): centreline point .* outside the site extent x in \[-15, 15\]",
     ),
     # parallel axes 1 mm apart in x along direction (4, 40): 1 * 40 / hypot(4, 40) = 0.99504 mm
     "overlapping veins": (
