@@ -54,7 +54,7 @@ def _dataset(path: str | None):
             print(f"generating the bundled bench-small set into {BENCH_SMALL_DIR} (first use; resumable)",
                   file=sys.stderr)
             generate(BENCH_SMALL_DIR, preset="bench-small", samples=plan.samples, seed=BENCH_SMALL_SEED,
-                     vary=plan.vary, overrides=plan.overrides, progress=True)
+                     vary=plan.vary, overrides=plan.overrides, workers=2, progress=True)
         path = str(BENCH_SMALL_DIR)
     return open_dataset(path)
 
