@@ -14,7 +14,7 @@ from benchmark.studies.output import save_figure  # noqa: E402
 
 from .paper1 import METHODS, SceneResult  # noqa: E402
 from .paper2 import BandResult  # noqa: E402
-from .paper2_tables import PAPER2_REFERENCE, detected_count, path_length_ratio  # noqa: E402
+from .paper2_tables import PAPER2_REFERENCE, detected_count, group_labels, path_length_ratio  # noqa: E402
 
 __all__ = ["paper1_segmentations", "paper1_position_errors", "paper2_detection", "paper2_trends",
            "paper2_groups", "paper2_shadows", "paper2_threshold", "paper2_frames"]
@@ -117,7 +117,7 @@ def paper2_groups(path: Path, groups: dict[str, dict[str, dict[str, dict[str, fl
     """Detection fractions by BMI group and by Fitzpatrick group, both bands (Supplementary Fig. 5b, c)."""
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True)
     for ax, kind in zip(axes, ("bmi", "fitzpatrick")):
-        labels = list(groups["940"][kind])
+        labels = group_labels()[kind]
         x = np.arange(len(labels))
         for k, (key, outcome) in enumerate(_OUTCOMES):
             for band, offset in (("940", -0.14), ("470", 0.14)):

@@ -13,7 +13,7 @@ import statsmodels.api as sm
 from statsmodels.stats.contingency_tables import mcnemar
 
 __all__ = ["BMI_GROUPS", "FITZPATRICK_GROUPS", "PAPER2_REFERENCE", "detected_count", "path_length_ratio",
-           "fractions", "group_fractions", "vein_counts", "regression", "nir_vs_visible", "contrast_sweep"]
+           "fractions", "group_labels", "group_fractions", "vein_counts", "regression", "nir_vs_visible", "contrast_sweep"]
 
 #: BMI groups (kg/m², [lo, hi)): the paper's Supplementary Fig. 5 uses 4 groups whose edges are only
 #: drawn; these are the WHO normal / overweight / obese cuts with 22 (the paper's Taguchi level) added.
@@ -55,11 +55,20 @@ def _bmi_label(lo: float, hi: float) -> str:
     return f"< {hi:g}" if lo <= 0 else (f">= {lo:g}" if math.isinf(hi) else f"{lo:g}-{hi:g}")
 
 
+def _type_label(group: tuple[int, ...]) -> str:
+    return "-".join(("I", "II", "III", "IV", "V", "VI")[t - 1] for t in group)
+
+
+def group_labels() -> dict[str, list[str]]:
+    """The BMI and Fitzpatrick group labels of `group_fractions`, in increasing order."""
+    return {"bmi": [_bmi_label(lo, hi) for lo, hi in BMI_GROUPS], "fitzpatrick": [_type_label(g) for g in FITZPATRICK_GROUPS]}
+
+
 def group_fractions(records: Sequence[dict[str, Any]], band: str) -> dict[str, dict[str, dict[str, float]]]:
     """`fractions` per BMI group and per Fitzpatrick group (labels -> fractions)."""
     by_bmi = {_bmi_label(lo, hi): fractions([r for r in records if lo <= r["bmi"] < hi], band) for lo, hi in BMI_GROUPS}
-    by_type = {"-".join(("I", "II", "III", "IV", "V", "VI")[t - 1] for t in group):
-               fractions([r for r in records if r["fitzpatrick"] in group], band) for group in FITZPATRICK_GROUPS}
+    by_type = {_type_label(group): fractions([r for r in records if r["fitzpatrick"] in group], band)
+               for group in FITZPATRICK_GROUPS}
     return {"bmi": by_bmi, "fitzpatrick": by_type}
 
 

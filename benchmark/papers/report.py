@@ -8,9 +8,9 @@ from typing import Any
 
 from benchmark.studies.output import write_text
 
-from .paper2_tables import PAPER2_REFERENCE
+from .paper2_tables import PAPER2_REFERENCE, group_labels
 
-__all__ = ["readme", "verdict", "fmt"]
+__all__ = ["readme", "verdict", "fmt", "fmt_p"]
 
 _SCENE_TEST = {"fernandez2017-hand-dorsum": "1 (hand)", "fernandez2017-wrist": "2 (wrist)",
                "fernandez2017-forearm": "3 (forearm)"}
@@ -24,6 +24,11 @@ def fmt(value: Any, digits: int = 1, percent: bool = False) -> str:
     if percent:
         return f"{100 * value:.{digits}f} %"
     return f"{value:.{digits}f}"
+
+
+def fmt_p(value: float) -> str:
+    """A p-value: 'p < 0.001' below that, else 'p = ' and three decimals."""
+    return "p < 0.001" if isinstance(value, float) and value < 0.001 else f"p = {fmt(value, 3)}"
 
 
 def verdict(agrees: bool) -> str:
@@ -85,6 +90,8 @@ def _table2(table: dict[str, Any]) -> list[str]:
     lines += _axis_rows(f"synthetic, z after skin offset calibration ({fmt(table['skin_z_offset_mm'])} mm)",
                         table["control_points_skin_calibrated"])
     lines += _axis_rows(f"synthetic k-means vein pixels (n = {table['vein_pixels']['points']})", table["vein_pixels"])
+    for scene, errors in sorted(table["per_scene"].items(), key=lambda item: _SCENE_TEST.get(item[0], item[0])):
+        lines += _axis_rows(f"synthetic control points, test {_SCENE_TEST.get(scene, scene)}", errors)
     return lines
 
 
@@ -109,11 +116,11 @@ def _fraction_rows(summary: dict[str, Any]) -> list[str]:
     ref_d, ref_p = PAPER2_REFERENCE["device_nir"], PAPER2_REFERENCE["phlebotomist"]
     overall, test = summary["overall"], summary["nir_vs_visible"]
     lines = ["| outcome | paper: device 940 nm | paper: phlebotomist | synthetic 940 nm | synthetic 470 nm | "
-             "NIR-only / VIS-only subjects | McNemar p |", "|---|---:|---:|---:|---:|---:|---:|"]
+             "NIR-only / VIS-only subjects | McNemar's exact test |", "|---|---:|---:|---:|---:|---:|---:|"]
     for key, label in (("at_least_1", "≥ 1 of 3 veins"), ("at_least_2", "≥ 2 of 3 veins"), ("all_3", "all 3 veins")):
         lines.append(f"| {label} | {fmt(ref_d.get(key), percent=True)} | {fmt(ref_p.get(key), percent=True)} | "
                      f"{fmt(overall['940'][key], percent=True)} | {fmt(overall['470'][key], percent=True)} | "
-                     f"{test[key]['nir_only']} / {test[key]['visible_only']} | {fmt(test[key]['p_value'], 3)} |")
+                     f"{test[key]['nir_only']} / {test[key]['visible_only']} | {fmt_p(test[key]['p_value'])} |")
     return lines
 
 
@@ -121,7 +128,7 @@ def _vein_rows(summary: dict[str, Any], n: int) -> list[str]:
     ref = PAPER2_REFERENCE["device_nir"]["vein_counts"]
     lines = ["| vein | paper: segmented, 940 nm (of 101) | synthetic 940 nm (of " + str(n) + ") | synthetic 470 nm |",
              "|---|---:|---:|---:|"]
-    for name in summary["vein_counts"]["940"]:
+    for name in sorted(summary["vein_counts"]["940"], key=lambda v: -ref.get(v, 0)):
         lines.append(f"| {name.replace('_', ' ')} | {ref.get(name, '–')} | {summary['vein_counts']['940'][name]} | "
                      f"{summary['vein_counts']['470'][name]} |")
     return lines
@@ -130,8 +137,8 @@ def _vein_rows(summary: dict[str, Any], n: int) -> list[str]:
 def _group_rows(summary: dict[str, Any]) -> list[str]:
     lines = ["| group | n | 940 nm: ≥ 1 / ≥ 2 / all 3 | 470 nm: ≥ 1 / ≥ 2 / all 3 |", "|---|---:|---:|---:|"]
     for kind, title in (("bmi", "BMI"), ("fitzpatrick", "Fitzpatrick")):
-        for group, nir in summary["groups"]["940"][kind].items():
-            vis = summary["groups"]["470"][kind][group]
+        for group in group_labels()[kind]:
+            nir, vis = summary["groups"]["940"][kind][group], summary["groups"]["470"][kind][group]
             cells = [" / ".join(fmt(f[k], 0, percent=True) for k in ("at_least_1", "at_least_2", "all_3")) for f in (nir, vis)]
             lines.append(f"| {title} {group} | {nir['n']} | {cells[0]} | {cells[1]} |")
     return lines
@@ -140,15 +147,16 @@ def _group_rows(summary: dict[str, Any]) -> list[str]:
 def _regression_rows(summary: dict[str, Any]) -> list[str]:
     lines = ["| band | mean γ | BMI coefficient (per kg/m²), p | Fitzpatrick coefficient (per type), p | adjusted R² |",
              "|---|---:|---:|---:|---:|"]
-    for band, fit in summary["regression"].items():
+    for band in ("940", "470"):
+        fit = summary["regression"][band]
         c, p = fit["coefficients"], fit["p_values"]
-        lines.append(f"| {band} nm | {fmt(fit['mean_gamma'], 3)} | {fmt(c['bmi'], 4)}, p = {fmt(p['bmi'], 3)} | "
-                     f"{fmt(c['fitzpatrick'], 4)}, p = {fmt(p['fitzpatrick'], 3)} | {fmt(fit['r2_adjusted'], 2)} |")
+        lines.append(f"| {band} nm | {fmt(fit['mean_gamma'], 3)} | {fmt(c['bmi'], 4)}, {fmt_p(p['bmi'])} | "
+                     f"{fmt(c['fitzpatrick'], 4)}, {fmt_p(p['fitzpatrick'])} | {fmt(fit['r2_adjusted'], 2)} |")
     lines.append("| paper (device, NIR) | – (Fig. 4a) | negative, p < 0.05 | negative, p < 0.05 | 0.69 |")
     return lines
 
 
-def _paper2_verdicts(summary: dict[str, Any], n: int) -> list[str]:
+def _paper2_verdicts(summary: dict[str, Any]) -> list[str]:
     overall, test, fits = summary["overall"], summary["nir_vs_visible"], summary["regression"]
     nir_better = all(overall["940"][k] > overall["470"][k] and test[k]["p_value"] < 0.05
                      for k in ("at_least_1", "at_least_2", "all_3"))
@@ -156,9 +164,9 @@ def _paper2_verdicts(summary: dict[str, Any], n: int) -> list[str]:
     counts = summary["vein_counts"]["940"]
     order = sorted(counts, key=counts.get, reverse=True)
     paper_order = sorted(ref["vein_counts"], key=ref["vein_counts"].get, reverse=True)
-    bmi_fit, fst_fit = fits["940"], fits["940"]
-    bmi_neg = bmi_fit["coefficients"]["bmi"] < 0 and bmi_fit["p_values"]["bmi"] < 0.05
-    fst_neg = fst_fit["coefficients"]["fitzpatrick"] < 0 and fst_fit["p_values"]["fitzpatrick"] < 0.05
+    nir = fits["940"]
+    bmi_neg = nir["coefficients"]["bmi"] < 0 and nir["p_values"]["bmi"] < 0.05
+    fst_neg = nir["coefficients"]["fitzpatrick"] < 0 and nir["p_values"]["fitzpatrick"] < 0.05
     return [
         f"- NIR (940 nm) detects significantly more subjects' veins than visible light (470 nm) at ≥ 1, ≥ 2 and "
         f"all 3 veins (paper: Supplementary Fig. 5d): {verdict(nir_better)}.",
@@ -168,10 +176,10 @@ def _paper2_verdicts(summary: dict[str, Any], n: int) -> list[str]:
         f"{fmt(ref['all_3'], percent=True)}: {verdict(abs(overall['940']['all_3'] - ref['all_3']) <= 0.10)}.",
         f"- Per-vein order at 940 nm: synthetic {' > '.join(order)}, paper {' > '.join(paper_order)}: "
         f"{verdict(order == paper_order)}.",
-        f"- γ falls with BMI at 940 nm (paper: significant): coefficient {fmt(bmi_fit['coefficients']['bmi'], 4)} per "
-        f"kg/m², p = {fmt(bmi_fit['p_values']['bmi'], 3)}: {verdict(bmi_neg)}.",
+        f"- γ falls with BMI at 940 nm (paper: significant): coefficient {fmt(nir['coefficients']['bmi'], 4)} per "
+        f"kg/m², {fmt_p(nir['p_values']['bmi'])}: {verdict(bmi_neg)}.",
         f"- γ falls with Fitzpatrick type at 940 nm (paper: significant): coefficient "
-        f"{fmt(fst_fit['coefficients']['fitzpatrick'], 4)} per type, p = {fmt(fst_fit['p_values']['fitzpatrick'], 3)}: "
+        f"{fmt(nir['coefficients']['fitzpatrick'], 4)} per type, {fmt_p(nir['p_values']['fitzpatrick'])}: "
         f"{verdict(fst_neg)}.",
     ]
 
@@ -303,15 +311,18 @@ def readme(path: str | Path, paper1: dict[str, Any], paper2: dict[str, Any], con
         *_table2_verdicts(paper1["table2"]),
         "",
         "Why: the TOF camera sees light that travelled under the skin, so the phase of the return is delayed and "
-        "the measured surface lies 1-2 cm too deep at 850 nm in our renderer (the signed z bias above); a distance "
-        "calibration on a white target, as the paper did ([33]), does not remove it, a calibration on skin does "
-        "(the calibrated row subtracts the mean z error of the registration points). Along each TOF pixel ray a too-long "
-        "distance also shifts x and y in proportion to the ray's slope (the TOF camera sits 90 mm beside the SWIR "
-        "camera), which is most of the synthetic x error. The 2-D similarity from the control points is exact only "
-        "for skin at the depth of the points it was fitted to, so on the curved wrist and forearm points off the "
-        "limb's crest map to neighbouring TOF pixels and, near the silhouette, onto the table (flying pixels), the "
-        "maximum errors. The paper's smaller z errors suggest its surface sat closer to its calibration, or that "
-        "real skin delays the 850 nm return less than our tissue model.",
+        "the measured surface lies 1-2 cm too deep at 850 nm in our renderer (the signed z bias above; ~1 cm on the "
+        "flat hand); a distance calibration on a target, as the paper did ([33]), does not remove it, an offset "
+        "calibrated on skin removes the bias but not the spread (the calibrated row subtracts the mean z error of the "
+        "registration points). Along each TOF pixel ray a too-long distance also shifts x and y in proportion to the "
+        "ray's slope (the TOF camera sits 90 mm beside the SWIR camera, so x shifts by ~0.2 × the z error), which is "
+        "most of the synthetic x error. The 2-D similarity from the control points is exact only for skin at the "
+        "depth of the points it was fitted to, so on the curved wrist and forearm, points off the limb's crest map "
+        "to neighbouring TOF pixels and, near the silhouette, onto the table (flying pixels): the maximum errors "
+        "(compare the planar hand's rows with the wrist's and forearm's). The paper's smaller z errors suggest its "
+        "skin sat closer to its calibration, or that real skin delays the 850 nm return less than our tissue model. "
+        "Along y (the limb's axis, at right angles to the cameras' 90 mm offset) neither effect acts, so our y errors "
+        "stay below the paper's, which also hold its hand-measured ground truth's own errors (the paper's Discussion).",
         "",
         "Figure: `paper1_position_errors.png`.",
         "",
@@ -354,7 +365,7 @@ def readme(path: str | Path, paper1: dict[str, Any], paper2: dict[str, Any], con
         "",
         *_regression_rows(summary),
         "",
-        *_paper2_verdicts(summary, n),
+        *_paper2_verdicts(summary),
         "",
         "Rendered shadows by depth (`paper2_shadows.png`):",
         "",
@@ -372,6 +383,8 @@ def readme(path: str | Path, paper1: dict[str, Any], paper2: dict[str, Any], con
         "their mean BMI (above), and the paper's skin-type effect at NIR must come from something we do not model "
         "(darker skin needing a gain the device lacked, or anatomical differences). Detection is all or nothing per "
         "vein (a vein keeps its depth along its length and the photon budget never limits), so γ takes few values. "
+        "The median cubital vein is found most often, as in the paper, being the widest (3 mm); the cephalic and "
+        "basilic veins come close to each other (the thinner basilic can sit shallower in the same fat). "
         "Our absolute rates are "
         "below the paper's because our shadows are weak (the model's dermis and fat scatter and absorb more between "
         "the vein and the camera than the veins the device saw, or the subjects' veins were shallower and wider, "

@@ -68,10 +68,6 @@ class VeinScore:
     shadow_se: float
     threshold: float
 
-    @property
-    def detected(self) -> bool:
-        return self.detected_mm > 0
-
     def record(self) -> dict[str, float]:
         return {"visible_mm": self.visible_mm, "detected_mm": self.detected_mm, "shadow": self.shadow,
                 "shadow_se": self.shadow_se, "threshold": self.threshold}
