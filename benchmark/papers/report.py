@@ -247,7 +247,7 @@ def readme(path: str | Path, paper1: dict[str, Any], paper2: dict[str, Any], con
         "",
         "```",
         "veinbench papers --out results/papers          # the committed run",
-        "veinbench papers --out /tmp/papers --quick     # a tiny smoke run (~2 min)",
+        "veinbench papers --out papers-quick --quick    # a tiny smoke run (~2 min)",
         "```",
         "",
         f"This run: {fmt(context['seconds'] / 60)} min on `{context['machine']}` (code {context['code_version']}); "
