@@ -57,7 +57,7 @@ cameras:
     p2: -3.26e-5
     k3: 0.0
     sensor: sr4000
-    exposure_s: 0.0033     # 0.3 ms + 30 x 0.1 ms: 8.5 ms (Chiabrando et al.) saturates 44 % of pixels at 400 mm
+    exposure_s: 0.0013     # 0.3 ms + 10 x 0.1 ms: 8.5 ms (Chiabrando et al.) and 3.3 ms saturate most skin pixels at 400 mm
     position_mm: [90.0, 0.0, 400.0]  # assumption: beside the SWIR camera and the right LED array
     look_at_mm: [90.0, 0.0, 0.0]     # image plane parallel to the table (paper)
     up: [0.0, 1.0, 0.0]
