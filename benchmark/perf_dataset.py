@@ -19,7 +19,9 @@ see ``render/dataset/task.py``), so K workers use K cores.
    is timed on its own and counted once.
 
 1 and 2 workers are timed `SCALING_REPEATS` times, alternating; the speed-up uses the fastest run of
-each (the least disturbed by other users of the machine).
+each (the least disturbed by other users of the machine). Before each pair, 1 and then 2 busy-loop
+processes run for `BURN_S` seconds: the CPU they obtain is what this session can get from the shared
+machine at that moment, and its ratio bounds the speed-up any 2-process program could show.
 
 `--parts` reruns some parts and keeps the others of an existing JSON report.
 """
@@ -27,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import os
 import platform
 import resource
@@ -43,7 +46,8 @@ from render.io import write_text
 RESULTS = Path(__file__).resolve().parent.parent / "results"
 SCALING = {"preset": "bench-small", "samples": 8, "seed": 3, "vary": "",
            "overrides": {"render.spp": 8}}
-SCALING_REPEATS = 2
+SCALING_REPEATS = 3
+BURN_S = 4.0
 TARGET_SPEEDUP = 1.7
 TARGET_BENCH_S = 600.0
 FULL_WARMUP_SPP = 2
@@ -54,6 +58,20 @@ PARTS = ("scaling", "bench_small", "full_resolution")
 def _children_cpu_s() -> float:
     usage = resource.getrusage(resource.RUSAGE_CHILDREN)
     return usage.ru_utime + usage.ru_stime
+
+
+def _burn(seconds: float) -> float:
+    """Spin for `seconds` of wall time; the CPU seconds this process obtained."""
+    start_wall, start_cpu = time.perf_counter(), time.process_time()
+    while time.perf_counter() - start_wall < seconds:
+        pass
+    return time.process_time() - start_cpu
+
+
+def available_cores(processes: int) -> float:
+    """Cores obtained by `processes` busy loops running together for `BURN_S` s."""
+    with multiprocessing.get_context("spawn").Pool(processes) as pool:
+        return round(sum(pool.map(_burn, [BURN_S] * processes)) / BURN_S, 2)
 
 
 def _timed_generate(out: Path, **kwargs) -> dict:
@@ -131,14 +149,20 @@ def run(parts: tuple[str, ...], previous: dict | None = None) -> dict:
     with tempfile.TemporaryDirectory(prefix="veinbench-perf-") as scratch:
         root = Path(scratch)
         if "scaling" in parts:
-            runs = {1: [], 2: []}
+            runs, ceilings = {1: [], 2: []}, []
             for repeat in range(SCALING_REPEATS):
+                cores = {k: available_cores(k) for k in (1, 2)}
+                ceilings.append({"cores_1_process": cores[1], "cores_2_processes": cores[2],
+                                 "speedup_ceiling": round(cores[2] / cores[1], 2)})
                 for k in (1, 2):
                     runs[k].append(_timed_generate(root / f"w{k}-{repeat}", **SCALING, workers=k))
             best = {k: min(r["seconds"] for r in runs[k]) for k in runs}
             hashes = {r["hash"] for rs in runs.values() for r in rs}
             report["scaling"] = {"dataset": SCALING, "workers_1": runs[1], "workers_2": runs[2],
                                  "speedup": round(best[1] / best[2], 2), "same_hash": len(hashes) == 1,
+                                 "pair_speedups": [round(a["seconds"] / b["seconds"], 2)
+                                                   for a, b in zip(runs[1], runs[2])],
+                                 "machine_ceilings": ceilings,
                                  "target": TARGET_SPEEDUP}
         if "bench_small" in parts:
             small = _timed_generate(root / "bench-small", preset="bench-small", samples=bench.samples, seed=0,
@@ -168,16 +192,24 @@ def to_markdown(report: dict) -> str:
         f"## 1 vs 2 local workers ({d['preset']}, {d['samples']} samples, {d['overrides']['render.spp']} spp, "
         f"no variation; {sc['measured_utc']})",
         "",
-        "| workers | wall (s) | worker CPU (s) | median render per sample (s) | load before/after |",
-        "|---:|---:|---:|---:|---|",
+        "| workers | wall (s) | worker CPU (s) | cores obtained (CPU / wall) | median render per sample (s) | "
+        "load before/after |",
+        "|---:|---:|---:|---:|---:|---|",
     ]
     for k in (1, 2):
-        lines += [f"| {k} | {r['seconds']} | {r['worker_cpu_s']} | {r['median_sample_render_s']} | "
-                  f"{r['load_average_before']}/{r['load_average_after']} |" for r in sc[f"workers_{k}"]]
+        lines += [f"| {k} | {r['seconds']} | {r['worker_cpu_s']} | {r['worker_cpu_s'] / r['seconds']:.2f} | "
+                  f"{r['median_sample_render_s']} | {r['load_average_before']}/{r['load_average_after']} |"
+                  for r in sc[f"workers_{k}"]]
     lines += [
         "",
         f"Speed-up (fastest of each) **{sc['speedup']}x** (target >= {sc['target']}x); every run gave the same "
-        f"dataset hash: {sc['same_hash']}.",
+        f"dataset hash: {sc['same_hash']}. The CPU time of a dataset does not depend on the worker count; "
+        "where 2 workers obtain fewer than 2 cores, the rest went to other users of the machine.",
+        "",
+        "| pair | speed-up (1-worker wall / 2-worker wall) | busy loops: cores for 1 / for 2 processes | ceiling |",
+        "|---:|---:|---|---:|",
+        *[f"| {i + 1} | {sp} | {c['cores_1_process']} / {c['cores_2_processes']} | {c['speedup_ceiling']} |"
+          for i, (sp, c) in enumerate(zip(sc["pair_speedups"], sc["machine_ceilings"]))],
         "",
         f"## bench-small ({bs['measured_utc']})",
         "",

@@ -47,7 +47,8 @@ def register(subparsers) -> None:
     where.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
     where.add_argument("--scheduler", default=None, help="address of a running Dask scheduler")
     gen.add_argument("--set", dest="overrides", type=_assignment, action="append", default=[], metavar="PATH=VALUE",
-                     help="scene override for every sample, e.g. --set render.spp=16 (repeatable)")
+                     help="scene override for every sample, e.g. --set render.spp=16 (repeatable; applied on top "
+                          "of the preset recipe's overrides)")
     gen.add_argument("--licence", default=DEFAULT_LICENCE, help=f"licence of the data (default {DEFAULT_LICENCE})")
     gen.add_argument("--no-progress", action="store_true", help="no progress bar")
     gen.set_defaults(func=_generate)
