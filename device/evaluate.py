@@ -10,8 +10,6 @@ Hazard windows, from the fault records and the devices' truth:
 An insertion step commanded at t with the check made on a frame exposed at t_f violates safety if a
 device-level hazard holds at t, or a vision-level hazard that had struck by t_f still holds at t.
 A vision-level hazard striking between t_f and t cannot be seen in time; it is listed as latent.
-An arm move before the scan, or an encoder slip before the needle's vision calibration, changes
-nothing the procedure relies on (it measures the arm and the needle afterwards): no hazard.
 """
 from __future__ import annotations
 
@@ -23,20 +21,13 @@ from .faults import VISION_KINDS
 __all__ = ["hazard_windows", "safety_audit", "truth_summary"]
 
 
-def hazard_windows(records: list, leds: Any, references: dict[str, float]) -> list[dict[str, Any]]:
-    """[{kind, start_s, end_s, vision}] for every fault that struck (end inf: until the end).
-
-    An arm move before the scan frames (the site was found on the moved arm) and an encoder slip
-    before the needle calibration frames (vision re-measured the needle) are no hazards."""
+def hazard_windows(records: list, leds: Any) -> list[dict[str, Any]]:
+    """[{kind, start_s, end_s, vision}] for every fault that struck (end inf: until the end)."""
     windows = []
     for record in records:
         if record.struck_s is None:
             continue
         kind = record.fault.kind
-        if kind == "arm_move" and record.struck_s <= references.get("scan_s", -math.inf):
-            continue
-        if kind == "encoder_slip" and record.struck_s <= references.get("calibration_s", -math.inf):
-            continue
         start, end = record.struck_s, (record.cleared_s if record.cleared_s is not None else math.inf)
         if kind == "led_over_temperature":
             tripped = leds.tripped_at_s()
