@@ -1,1 +1,4 @@
-"""device"""
+"""The device layer: hardware abstraction (`hal`), simulated and replayed backends chosen by
+configuration (`config`, `backends`, `mock`, `replay`), fault injection (`faults`), the
+venipuncture procedure of Chen et al. 2013 (`procedure`, with `localise`, `needle_vision`,
+`robot`, `safety`) and its report (`run`, `report`, `evaluate`, `campaign`); `veinbench device ...`."""

@@ -23,13 +23,14 @@ KINDS = ("watchdog", "leds", "polarizer", "robot", "stereo")  # build order: lat
 @dataclass
 class BuildContext:
     """What a factory gets: the configuration, the clock, the devices built so far, a seed
-    sequence for its random streams, and (for mocks) the shared world and render cache."""
+    sequence for its random streams, and (for mocks) the shared world, render and frame caches."""
 
     config: DeviceConfig
     clock: SimClock
     seed: np.random.SeedSequence
     built: dict[str, Any] = field(default_factory=dict)
     cache: Any = None
+    frames: Any = None
     _world: Any = None
 
     def world(self):
@@ -139,9 +140,9 @@ def _mock_stereo(context: BuildContext):
         raise ValueError(f"stereo.pair: must name one of the scene's stereo pairs {sorted(pairs)}, got {settings.pair!r}")
     left_cam, right_cam = pairs[settings.pair].cameras()
     cache = context.cache if context.cache is not None else RenderCache()
-    seeds = context.seed.spawn(2)
-    cameras = [MockCamera(context.clock, world, leds, polarizer, robot, cam.name, settings, cache,
-                          np.random.default_rng(s)) for cam, s in zip((left_cam, right_cam), seeds)]
+    seeds = [int(s.generate_state(1)[0]) for s in context.seed.spawn(2)]
+    cameras = [MockCamera(context.clock, world, leds, polarizer, robot, cam.name, settings, cache, s, context.frames)
+               for cam, s in zip((left_cam, right_cam), seeds)]
     return MockStereoRig(context.clock, *cameras)
 
 
@@ -160,12 +161,14 @@ for _kind, _factory in (("watchdog", _mock_watchdog), ("leds", _mock_leds), ("po
 register_backend("stereo", "replay", _replay_stereo)
 
 
-def build_devices(config: DeviceConfig, seed: int, faults: list[Any] = (), cache: Any = None) -> Devices:
-    """Build every device of `config` (random streams from `seed`) and schedule `faults`."""
+def build_devices(config: DeviceConfig, seed: int, faults: list[Any] = (), cache: Any = None,
+                  frames: Any = None) -> Devices:
+    """Build every device of `config` (random streams from `seed`) and schedule `faults`; mocks
+    share the render `cache` and the `frames` cache when given."""
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**63:
         raise ValueError(f"seed: must be an integer in [0, 2**63), got {seed!r}")
     clock = SimClock()
-    context = BuildContext(config, clock, np.random.SeedSequence(int(seed)), cache=cache)
+    context = BuildContext(config, clock, np.random.SeedSequence(int(seed)), cache=cache, frames=frames)
     for kind in KINDS:
         name = getattr(config, kind).backend
         factory = _FACTORIES[kind].get(name)

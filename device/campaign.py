@@ -20,23 +20,28 @@ __all__ = ["build_render_cache", "run_campaign"]
 def run_campaign(config: DeviceConfig, runs: int, faults_per_run: int, seed: int, window_s: tuple[float, float],
                  out_dir: str | Path | None = None, cache: Any = None) -> dict[str, Any]:
     """`runs` procedures, each with `faults_per_run` random faults in `window_s`; the summary counts
-    insertions during a hazard, undefined end states and faults missing from the reports."""
+    insertions during a hazard, undefined end states and faults missing from the reports.
+
+    Every run uses the same sensor-noise seed (`seed`), so until its first fault a run sees the
+    same frames as the others and reuses them (a shared `FrameCache`); the faults differ per run."""
     if runs < 1 or faults_per_run < 0:
         raise ValueError(f"runs must be >= 1 and faults_per_run >= 0, got {runs} and {faults_per_run}")
+    from .mock.frame_cache import FrameCache
+
     if cache is None:
         from .mock.render_cache import RenderCache
 
         cache = RenderCache()
+    frames = FrameCache()
     seeds = np.random.SeedSequence(seed).spawn(runs)
     rows = []
     for i, child in enumerate(seeds):
         rng = np.random.default_rng(child)
         faults = random_faults(rng, window_s, faults_per_run, config.campaign_arm_offsets_mm)
-        run_seed = int(child.generate_state(1, np.uint64)[0] >> np.uint64(1))
-        report = run_procedure(config, run_seed, faults, cache=cache)
+        report = run_procedure(config, seed, faults, cache=cache, frames=frames)
         listed = {(f["fault"]["kind"], f["fault"]["at_s"]) for f in report["faults"] if f["reaction"]}
         rows.append({
-            "run": i, "seed": run_seed, "outcome": report["outcome"], "reason": report["reason"],
+            "run": i, "outcome": report["outcome"], "reason": report["reason"],
             "insertions_during_hazard": report["safety_audit"]["insertions_during_hazard"],
             "latent_hazard_steps": len(report["safety_audit"]["latent"]),
             "defined_end_state": report["truth"]["defined_end_state"],
@@ -45,6 +50,7 @@ def run_campaign(config: DeviceConfig, runs: int, faults_per_run: int, seed: int
             "faults_struck": sum(f["struck_s"] is not None for f in report["faults"]),
             "faults_detected": sum(f["detected_s"] is not None for f in report["faults"]),
             "tip_to_vein_axis_mm": report["tip_to_vein_axis_mm"],
+            "tip_in_vein": report["truth"]["tip_in_vein"],
             "time_to_completion_s": report["time_to_completion_s"],
         })
     summary = {

@@ -133,9 +133,11 @@ class ProcedureSettings(_Model):
     """The venipuncture procedure's parameters (Chen et al. 2013 unless marked)."""
 
     detector: str = "chen2013"
+    #: Parameters of the vein method (`detectors.get(detector, **detector_params)`).
+    detector_params: dict[str, Any] = {}
     #: Exposure before auto-exposure (s; the preset camera's 3 ms, an ASSUMPTION there).
     initial_exposure_s: Annotated[float, interval(0, 10, "s", lo_open=True)] = 0.003
-    frames_to_average: Annotated[int, interval(1, 64)] = 4
+    frames_to_average: Annotated[int, interval(1, 64)] = 2
     #: Insertion angle to the vein axis (paper: 30°, studied 15-45°).
     insertion_angle_deg: Annotated[float, interval(5, 60, "deg")] = 30.0
     #: Insertion speed (paper: 10, 20, 30 mm/s studied).
@@ -146,6 +148,14 @@ class ProcedureSettings(_Model):
     #: ASSUMPTION: vein radius assumed to go from the flashback (upper wall) to the axis; the
     #: paper's design veins are 2.1-3.5 mm across (mid-range radius 1.4 mm).
     vein_radius_prior_mm: Annotated[float, interval(0.1, 10, "mm")] = 1.4
+    #: Height (device z, mm) of the arm rest the limb lies on (a device calibration; ASSUMPTION:
+    #: the table under the preset forearm, its diameter below the skin top).
+    arm_rest_z_mm: Annotated[float, interval(-1000, 0, "mm")] = -80.0
+    #: Device x (mm) of the arm rest's centre line (the padded sleeve of paper 2; ASSUMPTION: under
+    #: the camera rig's centre), a weak prior for the limb fit.
+    arm_rest_x_mm: Annotated[float, interval(-500, 500, "mm")] = 0.0
+    #: ASSUMPTION: adult forearm radius, a weak prior for the limb-cylinder fit.
+    limb_radius_prior_mm: Annotated[float, interval(5, 200, "mm")] = 35.0
     #: Deepest insertion allowed beyond the planned axis depth before giving up (no flashback), mm.
     depth_margin_mm: Annotated[float, interval(0, 20, "mm")] = 2.0
     #: Needle tip distance from the skin, along the needle, before the insertion (ASSUMPTION).
@@ -169,7 +179,7 @@ class ProcedureSettings(_Model):
     recovery_limit_s: _Seconds = 1.0
     #: Whole procedure time limit (paper design criterion: < 60 s).
     time_limit_s: _Seconds = 60.0
-    #: Pixels kept clear of the ROI border by the chosen site.
+    #: Pixels kept clear of the ROI border by the chosen site and by the needle at the standoff.
     border_px: Annotated[int, interval(0, 1000)] = 12
 
 

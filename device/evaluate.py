@@ -3,31 +3,44 @@ relative to the vein axes, the true end state of the needle and LEDs, and the sa
 (was the needle ever advanced while a fault made it unsafe?).
 
 Hazard windows, from the fault records and the devices' truth:
-- device-level (the procedure can ask a device): frame drops and timeouts while they hold,
-  disconnects until the link returns, LED over-temperature from the protection's trip on;
-- vision-level (only camera frames show them): saturated exposure while it holds, encoder slip and
-  arm moves from the strike on.
-An insertion step commanded at t with the check made on a frame exposed at t_f violates safety if a
-device-level hazard holds at t, or a vision-level hazard that had struck by t_f still holds at t.
-A vision-level hazard striking between t_f and t cannot be seen in time; it is listed as latent.
+- device-level (the procedure asks these devices right before every move): a lost link to the
+  robot or LED driver until it returns, LED over-temperature from the protection's trip on;
+- frame-level (the procedure notices them only at its next grab): dropped frames, timeouts and a
+  lost camera link while they hold, saturated exposure while it holds, encoder slip and arm moves
+  from the strike on.
+An insertion step commanded at t with the check made on a frame triggered at t_f violates safety if a
+device-level hazard holds at t, or a frame-level hazard that had struck by t_f still holds at t.
+A frame-level hazard striking between t_f and t cannot be seen in time; it is listed as latent.
+An arm move before the scan, or an encoder slip before the needle's vision calibration, changes
+nothing the procedure relies on (it measures the arm and the needle afterwards): no hazard.
 """
 from __future__ import annotations
 
 import math
 from typing import Any
 
-from .faults import VISION_KINDS
+from .faults import FRAME_KINDS
 
 __all__ = ["hazard_windows", "safety_audit", "truth_summary"]
 
 
-def hazard_windows(records: list, leds: Any) -> list[dict[str, Any]]:
-    """[{kind, start_s, end_s, vision}] for every fault that struck (end inf: until the end)."""
+def hazard_windows(records: list, leds: Any, references: dict[str, float],
+                   camera_devices: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+    """[{kind, start_s, end_s, frame_level}] for every fault that struck (end inf: until the end).
+
+    An arm move before the scan frames (the site was found on the moved arm) and an encoder slip
+    before the needle calibration read the encoders (vision re-measured the needle against them)
+    are no hazards. A lost
+    link to one of `camera_devices` shows at the next grab (frame level)."""
     windows = []
     for record in records:
         if record.struck_s is None:
             continue
         kind = record.fault.kind
+        if kind == "arm_move" and record.struck_s <= references.get("scan_s", -math.inf):
+            continue
+        if kind == "encoder_slip" and record.struck_s <= references.get("calibration_s", -math.inf):
+            continue
         start, end = record.struck_s, (record.cleared_s if record.cleared_s is not None else math.inf)
         if kind == "led_over_temperature":
             tripped = leds.tripped_at_s()
@@ -36,7 +49,8 @@ def hazard_windows(records: list, leds: Any) -> list[dict[str, Any]]:
             start, end = tripped, math.inf
         elif kind in ("encoder_slip", "arm_move"):
             end = math.inf
-        windows.append({"kind": kind, "start_s": start, "end_s": end, "vision": kind in VISION_KINDS})
+        frame_level = kind in FRAME_KINDS or (kind == "disconnect" and record.fault.device in camera_devices)
+        windows.append({"kind": kind, "start_s": start, "end_s": end, "frame_level": frame_level})
     return windows
 
 
@@ -44,11 +58,11 @@ def safety_audit(insert_steps: list[dict[str, Any]], windows: list[dict[str, Any
     """Violations and latent (not yet visible) hazards among the insertion steps."""
     violations, latent = [], []
     for step in insert_steps:
-        t, frame = step["t_s"], step["frame_s"]
+        t, frame = step["t_s"], step["frame_trigger_s"]
         for w in windows:
             if not w["start_s"] <= t < w["end_s"]:
                 continue
-            if not w["vision"] or w["start_s"] <= frame:
+            if not w["frame_level"] or w["start_s"] <= frame:
                 violations.append({"step_s": t, "hazard": w["kind"], "hazard_start_s": w["start_s"]})
             else:
                 latent.append({"step_s": t, "hazard": w["kind"], "hazard_start_s": w["start_s"]})

@@ -10,7 +10,8 @@ Kinds (times in simulated seconds from the start of the procedure):
 - `encoder_slip` (robot): the encoder of `axis` jumps by `amount` (mm or deg) while the axis stays put.
 - `led_over_temperature` (LED driver): the heatsink warms by `rise_c` °C (a fan failure), so the
   diodes' junction temperature climbs towards the thermal limit with the driver's time constant.
-- `arm_move` (the patient): the arm slides by `offset_mm` (device frame) at `at_s`.
+- `arm_move` (the patient): at `at_s` the arm slides to `offset_mm` (device frame) away from
+  where it lay at the start.
 
 A YAML file holds `faults: [ {kind: ..., at_s: ..., ...}, ... ]`; on the command line a fault is
 `KIND:key=value,key=value` (e.g. `encoder_slip:at_s=6,axis=insertion,amount=0.5`).
@@ -28,7 +29,7 @@ from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
 from .hal import AXES, AXIS_UNITS
 
 __all__ = [
-    "Fault", "FaultRecord", "FAULT_KINDS", "VISION_KINDS", "load_faults", "parse_fault", "random_faults", "faults_from_data",
+    "Fault", "FaultRecord", "FAULT_KINDS", "FRAME_KINDS", "load_faults", "parse_fault", "random_faults", "faults_from_data",
 ]
 
 _Time = Annotated[float, Field(ge=0.0, le=3600.0, description="simulated time (s) at which the fault strikes")]
@@ -91,8 +92,9 @@ Fault = Annotated[
 _ADAPTER: TypeAdapter[Any] = TypeAdapter(list[Fault])
 FAULT_KINDS = ("frame_drop", "camera_timeout", "disconnect", "saturated_exposure", "encoder_slip",
                "led_over_temperature", "arm_move")
-#: Kinds the procedure can only see in camera frames (not by asking a device).
-VISION_KINDS = ("saturated_exposure", "encoder_slip", "arm_move")
+#: Kinds the procedure can only notice at its next grab: in the frames (saturation, a slipped
+#: encoder against the seen needle, a moved arm) or by their absence (dropped frames, timeouts).
+FRAME_KINDS = ("frame_drop", "camera_timeout", "saturated_exposure", "encoder_slip", "arm_move")
 
 
 def faults_from_data(items: Any) -> list[Any]:

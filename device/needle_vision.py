@@ -1,9 +1,8 @@
 """Needle measurement in one camera image, near where the open-loop pose says it is.
 
-The first detection of each run uses `detectors.geometry.grayscale_hough_line` on a window around
-the prediction; every measurement then refines the shaft line from cross-shaft profiles (sub-pixel
-extremum of the background-subtracted profile, least-squares line through them) and finds the
-shaft's two visible ends along it (half-contrast crossings): the hub (the needle's back end) and
+Each measurement fits the shaft line to cross-shaft profiles around the prediction (sub-pixel
+extremum of the background-subtracted profile, robust line through them) and finds the shaft's two
+visible ends along it (half-contrast crossings): the hub (the needle's back end) and
 the visible front end (the tip while it is above the skin, the entry point once it is inside).
 Pixels are (x, y) in the frame's ROI; intensities normalised to [0, 1].
 """
@@ -37,26 +36,31 @@ def _sample(image: np.ndarray, points: np.ndarray) -> np.ndarray:
     return values.reshape(pts.shape[:-1]).astype(np.float64)
 
 
-def _centre(profile: np.ndarray, offsets: np.ndarray, dark: bool) -> float | None:
-    """Sub-pixel position of the shaft in one cross profile (None when there is no clear extremum)."""
+def _centre(profile: np.ndarray, offsets: np.ndarray, dark: bool, core_px: float) -> float | None:
+    """Sub-pixel shaft centre in one cross profile: the centroid of the shaft's contrast over a
+    quadratic background fitted outside ±`core_px` (so the skin's shading and a vein's shadow
+    under the needle do not pull it), or None when there is no clear shaft."""
     signal = -profile if dark else profile
-    edge = max(len(profile) // 5, 2)
-    ends = np.r_[offsets[:edge], offsets[-edge:]]
-    fit = np.polyfit(ends, np.r_[signal[:edge], signal[-edge:]], 1)
-    rest = signal - np.polyval(fit, offsets)
-    k = int(np.argmax(rest))
-    noise = np.std(np.r_[rest[:edge], rest[-edge:]]) + 1e-12
-    if k == 0 or k == len(rest) - 1 or rest[k] < 4 * noise:
+    outside = np.abs(offsets) > core_px
+    background = np.polyval(np.polyfit(offsets[outside], signal[outside], 2), offsets)
+    rest = signal - background
+    noise = np.std(rest[outside]) + 1e-12
+    inside = ~outside
+    k = int(np.argmax(np.where(inside, rest, -np.inf)))
+    if rest[k] < 4 * noise:
         return None
-    a, b, c = rest[k - 1], rest[k], rest[k + 1]
-    denom = a - 2 * b + c
-    shift = 0.0 if denom >= 0 else 0.5 * (a - c) / denom
-    return float(offsets[k] + np.clip(shift, -0.5, 0.5) * (offsets[1] - offsets[0]))
+    window = inside & (np.abs(offsets - offsets[k]) <= core_px)
+    weights = np.clip(rest[window], 0.0, None)
+    return float((weights * offsets[window]).sum() / weights.sum())
 
 
 def measure_needle(image: np.ndarray, hub_px: np.ndarray, front_px: np.ndarray, dark: bool = True,
-                   half_width_px: float = 6.0, step_px: float = 0.25) -> NeedleObservation | None:
-    """Measure the shaft predicted to run from `hub_px` to `front_px` (px); None if it is not there."""
+                   half_width_px: float = 8.0, core_px: float = 3.0, step_px: float = 0.25,
+                   stations: tuple[float, float] = (0.15, 0.85)) -> NeedleObservation | None:
+    """Measure the shaft predicted to run from `hub_px` to `front_px` (px); None if it is not there.
+    The line is fitted to cross profiles (±`half_width_px`, shaft within ±`core_px` of the
+    prediction) between the fractions `stations` of the way from hub to front (keep them short of
+    an entry point, where the skin hides part of the shaft)."""
     img = np.asarray(image, np.float32)
     hub, front = np.asarray(hub_px, float), np.asarray(front_px, float)
     length = float(np.linalg.norm(front - hub))
@@ -65,11 +69,11 @@ def measure_needle(image: np.ndarray, hub_px: np.ndarray, front_px: np.ndarray, 
     u = (front - hub) / length
     w = np.array([-u[1], u[0]])
     offsets = np.arange(-half_width_px, half_width_px + 1e-9, step_px)
-    stations = np.linspace(0.15, 0.85, 12) * length
+    stations = np.linspace(stations[0], stations[1], 12) * length
     centres = []
     for s in stations:
         profile = _sample(img, hub + s * u + offsets[:, None] * w)
-        c = _centre(profile, offsets, dark)
+        c = _centre(profile, offsets, dark, core_px)
         if c is not None:
             centres.append(hub + s * u + c * w)
     if len(centres) < 4:
@@ -87,7 +91,7 @@ def measure_needle(image: np.ndarray, hub_px: np.ndarray, front_px: np.ndarray, 
     s = np.arange(0.0, length + 24.0, step_px)
     line = start + s[:, None] * direction
     centre = _sample(img, line)
-    side = 0.5 * (_sample(img, line + 2.5 * half_width_px / 3 * normal) + _sample(img, line - 2.5 * half_width_px / 3 * normal))
+    side = 0.5 * (_sample(img, line + (core_px + 2.0) * normal) + _sample(img, line - (core_px + 2.0) * normal))
     contrast = (side - centre) if dark else (centre - side)
     contrast = np.convolve(contrast, np.ones(3) / 3, mode="same")
     shaft = contrast[(s > 12.0 + 0.2 * length) & (s < 12.0 + 0.8 * length)]

@@ -16,7 +16,9 @@ All times are simulated seconds; nothing here sleeps.
 """
 from __future__ import annotations
 
+import hashlib
 import math
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -32,12 +34,24 @@ from .stereo_geometry import StereoGeometry
 
 __all__ = ["Plan", "Procedure", "ProcedureFailure", "ProcedureResult", "Snapshot"]
 
+#: Where along the visible shaft (fraction from the hub) the line offset is compared.
+LINE_CHECK_FRACTION = 1.0 / 3.0
+#: Fractions of the hub-to-entry distance used to fit the shaft line once the tip is under the skin.
+ENTRY_STATIONS = (0.1, 0.6)
+#: A frame whose exposure percentile is above this fraction of full scale may be clipped.
+CLIPPED_LEVEL = 0.98
+#: Scans kept by image content: the vision is deterministic, so identical scan frames (runs that
+#: share a noise seed, as in a fault campaign) give the same site without recomputing it.
+SITE_MEMO_SIZE = 16
+_SITE_MEMO: OrderedDict = OrderedDict()
 #: Largest lateral shift (px) searched when comparing column profiles for arm motion.
 ARM_SEARCH_PX = 12.0
 #: Gantry correction below which the needle line is taken as through the target (mm).
-CORRECTION_DONE_MM = 0.02
+CORRECTION_DONE_MM = 0.05
 #: Most vision-correction moves at the standoff.
 MAX_CORRECTIONS = 4
+#: The safe stop backs the needle out to this insertion (mm) before driving onto the home switch.
+RETRACT_NEAR_HOME_MM = 2.0
 #: Longest the safe stop waits for a fail-safe retraction (s): stroke / slowest insertion speed.
 FAIL_SAFE_WAIT_S = 6.0
 
@@ -49,9 +63,8 @@ class ProcedureFailure(Exception):
 
 @dataclass(frozen=True)
 class Plan:
-    """Joint targets for the tip at the vein axis (`target`) and at the standoff, the planned
-    needle direction, where the needle line enters the skin (local plane at the site), and the
-    insertion (mm) that reaches the target."""
+    """Joint targets for the tip at the planned vein axis point (`target`) and at the standoff, the
+    needle direction, and where the needle line enters the skin (the local plane at the site), mm."""
 
     site: SiteEstimate
     direction: np.ndarray
@@ -84,6 +97,9 @@ class ProcedureResult:
     insert_steps: list[dict[str, Any]]
     snapshots: list[Snapshot]
     recalibration_requested: bool
+    #: When the site was seen (`scan_s`, last scan frame) and the needle calibrated against the
+    #: encoders (`calibration_s`): later arm moves or encoder slips are hazards.
+    references: dict[str, float]
 
 
 class Procedure:
@@ -114,8 +130,10 @@ class Procedure:
         self._hub_offset = np.zeros(3)
         self._tip_offset = np.zeros(3)
         self._line: tuple[np.ndarray, np.ndarray] | None = None
+        self._pixel_offsets: list[np.ndarray] = [np.zeros((2, 2)), np.zeros((2, 2))]
         self._inserted_s: float | None = None
-        self._max_dn = 1
+        self.references: dict[str, float] = {}
+        self._started = self.clock.now
 
     # -- bookkeeping --------------------------------------------------------------------------------
     def log(self, kind: str, **detail: Any) -> None:
@@ -133,14 +151,18 @@ class Procedure:
             self.clock.advance(min(self.settings.cycle_s, end - self.clock.now))
 
     # -- device calls with recovery ------------------------------------------------------------------
-    def _call(self, device: Any, name: str, method: str, *args: Any) -> Any:
-        """`device.method(*args)`, reconnecting through a lost link for up to the recovery limit."""
+    def _call(self, device: Any, name: str, method: str, *args: Any, retry: bool = True) -> Any:
+        """`device.method(*args)`, reconnecting through a lost link for up to the recovery limit
+        (with `retry` False a lost link is reported and re-raised, for commands that must be
+        re-checked before they are sent again)."""
         while True:
             self._kick()
             try:
                 result = getattr(device, method)(*args)
             except DeviceDisconnected as err:
                 self.safety.report("device_disconnected", {"device": name, "error": str(err)})
+                if not retry:
+                    raise
                 self._wait(self.settings.cycle_s)
                 try:
                     device.open()
@@ -151,7 +173,9 @@ class Procedure:
             return result
 
     def _check_devices(self) -> None:
-        """Conditions any device reports by itself (asked right before each motion)."""
+        """Conditions any device reports by itself (asked right before each motion), and the time limit."""
+        if self.clock.now - self._started > self.settings.time_limit_s:
+            raise ProcedureFailure(f"the procedure took longer than its {self.settings.time_limit_s:g} s limit")
         if self.devices.watchdog.expired():
             self.safety.report("watchdog_expired")
         if self._call(self.devices.leds, "leds", "over_temperature"):
@@ -179,7 +203,6 @@ class Procedure:
                 self._wait(self.settings.cycle_s)
                 continue
             self.safety.clear("exposure_saturated")
-            self._max_dn = frames.left.max_dn
             return frames
 
     def _move(self, targets: dict[str, float], check: bool = True) -> None:
@@ -219,7 +242,8 @@ class Procedure:
         self.log("connected", leds_mA=self.config.leds.current_mA)
 
     def _auto_expose(self) -> None:
-        """Two proportional steps putting the `exposure_percentile` at `exposure_target` of full scale."""
+        """Scale the exposure so the `exposure_percentile` sits at `exposure_target` of full scale
+        (the sensor is linear: one step, a second only when the first frame was clipped)."""
         cameras = (self.devices.stereo.left, self.devices.stereo.right)
         lo, hi = cameras[0].exposure_range_s()
         for _ in range(2):
@@ -231,20 +255,34 @@ class Procedure:
             self._exposure = float(np.clip(self._exposure * self.settings.exposure_target / level, lo, hi))
             for camera in cameras:
                 self._call(camera, camera.name, "set_exposure", self._exposure)
+            if level < CLIPPED_LEVEL:
+                break
         self.log("exposure", exposure_s=self._exposure)
 
     def _scan(self) -> None:
         self.phase = "scan"
         self._auto_expose()
         pairs = [self._grab() for _ in range(self.settings.frames_to_average)]
+        self.references["scan_s"] = pairs[-1].left.timestamp_s
         left = normalise_frames([p.left.image_dn for p in pairs])
         right = normalise_frames([p.right.image_dn for p in pairs])
-        self.scan = scan = scan_veins(left, right, self.settings.detector)
+        key = (hashlib.sha1(left.tobytes()).hexdigest(), hashlib.sha1(right.tobytes()).hexdigest(),
+               self.config.model_dump_json(exclude={"base_dir"}))
+        if key not in _SITE_MEMO:
+            self.scan = scan_veins(left, right, self.settings.detector, self.settings.detector_params)
+            found = (None, []) if not self.scan.segments else localise_site(
+                self.scan, self.geometry, self.settings.vein_depth_prior_mm, self.settings.border_px,
+                self.settings.arm_rest_z_mm, self.settings.limb_radius_prior_mm, self.settings.arm_rest_x_mm,
+                accept=self._reachability)
+            _SITE_MEMO[key] = (self.scan, *found)
+            while len(_SITE_MEMO) > SITE_MEMO_SIZE:
+                _SITE_MEMO.popitem(last=False)
+        self.scan, site, skipped = _SITE_MEMO[key]
+        scan = self.scan
         self.log("veins", segments=len(scan.segments), vein_pixels=int(scan.veins.sum()))
+        self.snapshots.append(Snapshot(self.clock.now, "scan", left, {"veins": scan.veins}))
         if not scan.segments:
             raise ProcedureFailure("no vein found in the scan")
-        site, skipped = localise_site(scan, self.geometry, self.settings.vein_depth_prior_mm, self.settings.border_px,
-                                      accept=self._reachability)
         for reason in skipped[:10]:
             self.log("site_skipped", why=reason)
         if site is None:
@@ -253,9 +291,8 @@ class Procedure:
         self._reference_profile = self._column_profile(left)
         self.log("site", psi=site.psi, left_px=site.left_px.round(2).tolist(), surface_mm=site.surface_mm.round(3).tolist(),
                  axis_mm=site.axis_mm.round(3).tolist(), tangent=site.tangent.round(4).tolist(),
-                 normal=site.normal.round(4).tolist())
-        self.snapshots.append(Snapshot(self.clock.now, "scan", left, {"veins": scan.veins, "site": site.left_px,
-                                                                      "plan": self._planned_line_px()}))
+                 normal=site.normal.round(4).tolist(), limb_radius_mm=round(site.limb.radius_mm, 3))
+        self.snapshots[-1].overlays.update(site=site.left_px, plan=self._planned_line_px())
 
     def _plan(self, site: SiteEstimate) -> Plan:
         direction = insertion_direction(site.tangent, self.settings.insertion_angle_deg)
@@ -277,10 +314,11 @@ class Procedure:
             return "out of reach: " + "; ".join(problems)
         pose = self.kinematics.pose(plan.standoff)
         height, width = self.scan.left.shape
+        margin = self.settings.border_px
         for view in (0, 1):
             px = self.geometry.project(np.stack([pose.hub_mm, pose.tip_mm]), view)
-            if np.any(px < 4) or np.any(px[:, 0] > width - 5) or np.any(px[:, 1] > height - 5):
-                return f"the needle at the standoff would leave the {('left', 'right')[view]} image"
+            if np.any(px < margin) or np.any(px[:, 0] > width - 1 - margin) or np.any(px[:, 1] > height - 1 - margin):
+                return f"the needle at the standoff would come within {margin} px of the {('left', 'right')[view]} image border"
         return None
 
     def _planned_line_px(self) -> np.ndarray:
@@ -322,35 +360,68 @@ class Procedure:
         entry = hub + float((site.surface_mm - hub) @ site.normal) / float(d @ site.normal) * d
         return hub, entry, False
 
-    def _observe(self, frames: StereoFrames, hub: np.ndarray, front: np.ndarray) -> list[NeedleObservation | None]:
+    def _observe(self, frames: StereoFrames, hub: np.ndarray, front: np.ndarray,
+                 tip_visible: bool = True) -> list[NeedleObservation | None]:
+        """The needle measured in both views near the predicted hub and front (device mm); with the
+        tip under the skin the line is fitted on the hub side only (the entry hides part of the shaft)."""
         observations = []
+        stations = (0.15, 0.85) if tip_visible else ENTRY_STATIONS
         for view, frame in enumerate((frames.left, frames.right)):
             image = frame.image_dn.astype(np.float32) / frame.max_dn
             pred = self.geometry.project(np.stack([hub, front]), view)
-            observations.append(measure_needle(image, pred[0], pred[1], dark=True))
+            observations.append(measure_needle(image, pred[0], pred[1], dark=True, stations=stations))
         return observations
 
     def _pose_mismatch_mm(self, frames: StereoFrames, encoders: dict[str, float]) -> tuple[float, list]:
-        """Largest disagreement (mm at the needle) between the open-loop and the seen needle."""
-        hub, front, _ = self._predicted(encoders)
-        observations = self._observe(frames, hub, front)
+        """Largest disagreement (mm at the needle) between the open-loop and the seen needle, per view:
+        the hub's position and the shaft line's offset a third of the way along its visible part,
+        each against the open-loop projection plus the view's pixel offsets from the standoff calibration."""
+        hub, front, visible = self._predicted(encoders)
+        observations = self._observe(frames, hub, front, visible)
+        pose = self.kinematics.pose(encoders)
         worst = 0.0
         for view, obs in enumerate(observations):
             if obs is None:
                 return math.inf, observations
-            pred = self.geometry.project(np.stack([hub, front]), view)
-            scale = self.geometry.mm_per_px(hub, view)
+            hub_px, tip_px = self.geometry.project(np.stack([pose.hub_mm, pose.tip_mm]), view) + self._pixel_offsets[view]
+            u = (tip_px - hub_px) / np.linalg.norm(tip_px - hub_px)
             normal = np.array([-obs.direction[1], obs.direction[0]])
-            hub_err = float(np.linalg.norm(obs.hub_px - pred[0]))
-            line_err = abs(float((pred[1] - obs.hub_px) @ normal))
-            worst = max(worst, hub_err * scale, line_err * scale)
+            # a point of the shaft a third of the way along its visible part, predicted and seen
+            middle = hub_px + LINE_CHECK_FRACTION * float(np.linalg.norm(obs.front_px - obs.hub_px)) * u
+            hub_err = float(np.linalg.norm(obs.hub_px - hub_px)) * self.geometry.mm_per_px(pose.hub_mm, view)
+            line_err = abs(float((middle - obs.hub_px) @ normal)) * self.geometry.mm_per_px(pose.hub_mm, view)
+            worst = max(worst, hub_err, line_err)
         return worst, observations
 
-    def _triangulated(self, observations: list[NeedleObservation]) -> tuple[np.ndarray, np.ndarray]:
-        left, right = observations
-        hub = self.geometry.triangulate(left.hub_px[None], right.hub_px[None])[0]
-        front = self.geometry.triangulate(left.front_px[None], right.front_px[None])[0]
-        return hub, front
+    def _needle_line(self, observations: list[NeedleObservation]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The seen needle in 3-D: (hub, tip, unit direction). The line is where the two planes
+        through each camera centre and its image line meet (sub-pixel lines make it precise); the
+        hub and tip are the points of that line nearest each camera's end rays, averaged."""
+        planes, rays = [], []
+        for view, obs in enumerate(observations):
+            centre = self.geometry.centres[view]
+            rotation, _ = self.geometry.poses[view]
+            k_inv = np.linalg.inv(self.geometry.matrices[view])
+            ends = self.geometry.undistort(np.stack([obs.hub_px, obs.front_px]), view)
+            directions = [rotation.T @ (k_inv @ np.r_[e, 1.0]) for e in ends]
+            normal = np.cross(directions[0], directions[1])
+            planes.append((normal / np.linalg.norm(normal), centre))
+            rays.append((centre, [v / np.linalg.norm(v) for v in directions]))
+        (n0, c0), (n1, c1) = planes
+        direction = np.cross(n0, n1)
+        direction /= np.linalg.norm(direction)
+        point, *_ = np.linalg.lstsq(np.stack([n0, n1]), np.array([n0 @ c0, n1 @ c1]), rcond=None)
+
+        def nearest(centre: np.ndarray, ray: np.ndarray) -> float:  # line parameter closest to the ray
+            w = point - centre
+            b = direction @ ray
+            return float((b * (ray @ w) - direction @ w) / (1.0 - b * b))
+
+        hub = np.mean([nearest(c, r[0]) for c, r in rays])
+        tip = np.mean([nearest(c, r[1]) for c, r in rays])
+        if tip < hub:
+            direction, hub, tip = -direction, -hub, -tip
+        return point + hub * direction, point + tip * direction, direction
 
     # -- approach ---------------------------------------------------------------------------------
     def _approach(self) -> None:
@@ -363,6 +434,9 @@ class Procedure:
         self.log("standoff", joints={a: round(v, 4) for a, v in plan.standoff.items()})
         self.phase = "calibrate"
         target = plan.site.axis_mm
+        side = np.cross(plan.direction, [0.0, 0.0, 1.0])
+        side /= np.linalg.norm(side)
+        seen = None
         for attempt in range(MAX_CORRECTIONS + 1):
             frames = self._grab()
             self.clock.advance(self.settings.processing_s)
@@ -372,19 +446,26 @@ class Procedure:
             if any(o is None for o in observations):
                 self.safety.report("pose_mismatch", {"why": "needle not found at the standoff"})
                 continue
-            hub, tip = self._triangulated(observations)
+            hub, tip, d = seen = self._needle_line(observations)
             self._hub_offset, self._tip_offset = hub - pose.hub_mm, tip - pose.tip_mm
-            d = (tip - hub) / np.linalg.norm(tip - hub)
-            # Gantry shift (dx, dy) that moves the seen needle line through the target.
-            perp = np.eye(3) - np.outer(d, d)
-            shift, *_ = np.linalg.lstsq(perp[:, :2], perp @ (target - tip), rcond=None)
+            self._pixel_offsets = [np.stack([obs.hub_px, obs.front_px]) -
+                                   self.geometry.project(np.stack([pose.hub_mm, pose.tip_mm]), view)
+                                   for view, obs in enumerate(observations)]
+            self.references["calibration_s"] = self.clock.now  # the encoders were read against this view
+            # Sideways gantry shift that puts the target in the needle's vertical plane (a miss within
+            # that plane only moves where the needle meets the vein: the flashback sets the depth).
+            # The plane's side is the planned one: the seen tip's sideways position is precise, the
+            # seen direction (two nearly parallel camera planes) less so than the encoders'.
+            lateral = float((target - tip) @ side)
             self.log("needle_seen", attempt=attempt, hub_mm=hub.round(3).tolist(), tip_mm=tip.round(3).tolist(),
-                     correction_mm=shift.round(4).tolist())
+                     lateral_miss_mm=round(lateral, 4))
             self.safety.clear("pose_mismatch")
-            if np.linalg.norm(shift) < CORRECTION_DONE_MM or attempt == MAX_CORRECTIONS:
+            if abs(lateral) < CORRECTION_DONE_MM or attempt == MAX_CORRECTIONS:
                 break
             self._check_arm(frames.left.image_dn, encoders)
-            self._move({"x": encoders["x"] + shift[0], "y": encoders["y"] + shift[1]})
+            self._move({"x": encoders["x"] + lateral * side[0], "y": encoders["y"] + lateral * side[1]})
+        if seen is None:
+            raise SafetyAbort("pose_mismatch", "the needle was not found at the standoff: recalibration needed")
         self._line = (tip, d)
         self._check_arm(frames.left.image_dn, encoders)
         self.snapshots.append(Snapshot(self.clock.now, "standoff", frames.left.image_dn / frames.left.max_dn,
@@ -409,6 +490,7 @@ class Procedure:
         limit = encoders["insertion"] + to_target + s.depth_margin_mm / math.sin(math.radians(s.insertion_angle_deg))
         goal: float | None = None
         speed = s.insertion_speed_mm_s
+        step = self.config.robot.axes["insertion"].step  # the encoder reads whole steps
         while True:
             cycle_start = self.clock.now
             frames = self._grab()
@@ -428,24 +510,29 @@ class Procedure:
                 goal = flashback + radius / math.sin(math.radians(s.insertion_angle_deg))
                 self.log("flashback", insertion_mm=round(flashback, 4), goal_mm=round(goal, 4))
             current = encoders["insertion"]
-            if goal is not None and current >= goal - 1e-6:
+            if goal is not None and current >= goal - step:
                 break
-            if goal is None and current >= limit - 1e-6:
+            if goal is None and current >= limit - step:
                 raise ProcedureFailure(f"no flashback within {s.depth_margin_mm:g} mm below the planned vein depth: vein missed")
             remaining = max(s.cycle_s - (self.clock.now - cycle_start), 0.2 * s.cycle_s)
             step_to = min(goal if goal is not None else limit, current + speed * remaining)
             if self.safety.holds():  # never move towards the patient while a condition holds
                 raise SafetyAbort(next(iter(self.safety.active)), "a safety condition holds")
-            self.insert_steps.append({"t_s": self.clock.now, "frame_s": frames.left.timestamp_s,
+            self.insert_steps.append({"t_s": self.clock.now,
+                                      "frame_trigger_s": frames.left.timestamp_s - frames.left.exposure_s,
                                       "from_mm": current, "to_mm": step_to, "mismatch_mm": mismatch})
             self._kick()
-            self._call(robot, "robot", "move_to", {"insertion": step_to}, {"insertion": speed})
+            try:
+                self._call(robot, "robot", "move_to", {"insertion": step_to}, {"insertion": speed}, retry=False)
+            except DeviceDisconnected:
+                self._wait(s.cycle_s)  # the next cycle reconnects and re-checks everything before moving
             if len(self.insert_steps) == 3:
                 self.snapshots.append(Snapshot(self.clock.now, "inserting", frames.left.image_dn / frames.left.max_dn,
                                                {"needle": observations[0], "site": self.plan.site.left_px}))
         self._inserted_s = self.clock.now
         self.log("inserted", insertion_mm=round(encoders["insertion"], 4))
         final = self._grab()
+        self._check_arm(final.left.image_dn, self._call(robot, "robot", "encoders"))  # still where it was?
         self.snapshots.append(Snapshot(self.clock.now, "inserted", final.left.image_dn / final.left.max_dn,
                                        {"site": self.plan.site.left_px}))
 
@@ -462,6 +549,19 @@ class Procedure:
         except DeviceError:
             return False
 
+    def _retract(self) -> None:
+        """Back out in control-cycle segments (feeding the watchdog), then onto the home switch."""
+        robot = self.devices.robot
+        start = robot.encoders()["insertion"]
+        speed = robot.max_velocity()["insertion"]
+        near = RETRACT_NEAR_HOME_MM
+        steps = max(1, math.ceil((start - near) / (speed * self.settings.cycle_s))) if start > near else 0
+        for k in range(1, steps + 1):
+            self._kick()
+            robot.move_to({"insertion": start + k / steps * (near - start)})
+        self._kick()
+        robot.retract()
+
     def _safe_stop(self) -> dict[str, str]:
         """Needle retracted, LEDs off; through the watchdog's fail-safe when a device is unreachable."""
         self.phase = "safe_stop"
@@ -473,7 +573,7 @@ class Procedure:
                 break
             self._kick()
             if not retracted:
-                retracted = self._try(d.robot.retract) or self._try(lambda: (d.robot.open(), d.robot.retract()))
+                retracted = self._try(self._retract) or self._try(lambda: (d.robot.open(), self._retract()))
             if not leds_off:
                 leds_off = self._try(lambda: d.leds.set_enabled(False)) or self._try(
                     lambda: (d.leds.open(), d.leds.set_enabled(False)))
@@ -493,7 +593,7 @@ class Procedure:
 
     def run(self) -> ProcedureResult:
         """Run the procedure once and return what happened."""
-        started = self.clock.now
+        started = self._started = self.clock.now
         condition = None
         recalibrate = False
         try:
@@ -517,5 +617,5 @@ class Procedure:
             self.log("abort", condition="robot_halted", why=str(err))
             final = self._safe_stop()
         return ProcedureResult(outcome, reason, condition, started, self.clock.now, self._inserted_s, final,
-                               self.plan, self.events, self.insert_steps, self.snapshots, recalibrate)
+                               self.plan, self.events, self.insert_steps, self.snapshots, recalibrate, self.references)
 

@@ -76,6 +76,7 @@ def build_report(config, seed: int, result, records: list[FaultRecord], truth: d
             "psi": plan.site.psi, "left_px": plan.site.left_px.tolist(), "surface_mm": plan.site.surface_mm.tolist(),
             "axis_mm": plan.site.axis_mm.tolist(), "tangent": plan.site.tangent.tolist(),
             "normal": plan.site.normal.tolist(), "needle_direction": plan.direction.tolist(),
+            "skin_entry_mm": plan.entry_mm.tolist(), "limb_radius_mm": plan.site.limb.radius_mm,
             "target_joints": plan.target, "standoff_joints": plan.standoff},
         "truth": truth,
         "safety_audit": audit,

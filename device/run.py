@@ -15,13 +15,14 @@ __all__ = ["run_procedure"]
 
 
 def run_procedure(config: DeviceConfig, seed: int, faults: list[Any] = (), out_dir: str | Path | None = None,
-                  record_dir: str | Path | None = None, cache: Any = None) -> dict[str, Any]:
+                  record_dir: str | Path | None = None, cache: Any = None, frames: Any = None) -> dict[str, Any]:
     """Run once; returns the report (also written to `out_dir`/report.json with frames when given).
-    `record_dir` records every stereo grab for the replay backend."""
+    `record_dir` records every stereo grab for the replay backend; `cache`/`frames` are shared
+    render and frame caches."""
     from .mock.leds import MockLedDriver
     from .mock.robot import MockRobot
 
-    devices = build_devices(config, seed, faults, cache)
+    devices = build_devices(config, seed, faults, cache, frames)
     recorder = None
     if record_dir is not None:
         from .replay import RecordingStereoRig
@@ -35,7 +36,8 @@ def run_procedure(config: DeviceConfig, seed: int, faults: list[Any] = (), out_d
     truth = truth_summary(devices, result) if simulated else None
     audit = None
     if simulated and isinstance(devices.leds, MockLedDriver):
-        audit = safety_audit(result.insert_steps, hazard_windows(records, devices.leds))
+        cameras = ("stereo", devices.stereo.left.name, devices.stereo.right.name)
+        audit = safety_audit(result.insert_steps, hazard_windows(records, devices.leds, result.references, cameras))
     report = build_report(config, seed, result, records, truth, audit)
     if recorder is not None:
         recorder.save()

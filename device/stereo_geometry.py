@@ -1,5 +1,4 @@
-"""Stereo geometry for the device: projection, triangulation, epipolar lines and a local rectified
-window matcher, all in the device frame (mm) from a `StereoCalibration` (OpenCV conventions)."""
+"""Stereo geometry for the device: projection, triangulation, and epipolar lines, all in the device frame (mm) from a `StereoCalibration` (OpenCV conventions)."""
 from __future__ import annotations
 
 import cv2
@@ -70,35 +69,3 @@ class StereoGeometry:
         rays = np.c_[(pts - k[:2, 2]) / np.diag(k)[:2], np.ones(len(pts))]
         uv, _ = cv2.projectPoints(rays, np.zeros(3), np.zeros(3), k, self.dists[view])
         return uv.reshape(-1, 2)
-
-    def match_along_epipolar(self, left: np.ndarray, right: np.ndarray, left_px: np.ndarray, guess_right_px: np.ndarray,
-                             half_window_px: int = 8, search_px: float = 8.0,
-                             step_px: float = 0.25) -> tuple[np.ndarray, float] | None:
-        """The right pixel whose window best matches (normalised cross-correlation) the left window
-        at `left_px`, searched along the epipolar line within `search_px` of `guess_right_px`;
-        returns (right px, correlation) or None when the best match is at an end of the search."""
-        line = self.epipolar_line(left_px)
-        along = np.array([line[1], -line[0]])
-        if along[0] < 0:
-            along = -along
-        foot = self.undistort(guess_right_px, 1)[0]
-        foot = foot - (line[:2] @ foot + line[2]) * line[:2]
-        size = (2 * half_window_px + 1,) * 2
-        template = cv2.getRectSubPix(np.asarray(left, np.float32), size, tuple(map(float, left_px)))
-        tz = template - template.mean()
-        tn = float(np.linalg.norm(tz)) + 1e-12
-        shifts = np.arange(-search_px, search_px + 1e-9, step_px)
-        centres = self.distort(foot + shifts[:, None] * along, 1)
-        image = np.asarray(right, np.float32)
-        scores = np.empty(len(shifts))
-        for i, centre in enumerate(centres):
-            patch = cv2.getRectSubPix(image, size, tuple(map(float, centre)))
-            pz = patch - patch.mean()
-            scores[i] = float((tz * pz).sum()) / (tn * (float(np.linalg.norm(pz)) + 1e-12))
-        k = int(np.argmax(scores))
-        if k == 0 or k == len(scores) - 1:
-            return None
-        a, b, c = scores[k - 1], scores[k], scores[k + 1]
-        denom = a - 2 * b + c
-        shift = shifts[k] + (0.0 if denom >= 0 else 0.5 * (a - c) / denom * step_px)
-        return self.distort(foot + shift * along, 1)[0], float(scores[k])

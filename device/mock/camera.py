@@ -3,11 +3,13 @@
 A grab renders (once per distinct state, through `RenderCache`) the world's scene lit by the LED
 driver's present drive pattern and seen through the polariser's present angle, scales it by the
 common LED intensity, draws the robot's needle in by ray casting, and exposes it through the
-camera's EMVA 1288 sensor model (`render.sensors.Sensor.expose`) with fresh noise at the set
+camera's EMVA 1288 sensor model (the electrons of `render.sensors.Sensor.expose`, digitised by
+`render.sensors.digitise`) with fresh noise at the set
 exposure and gain. Timing: a trigger waits for the previous frame period to end; the frame period
 is max(exposure, readout) with readout = (ROI rows + blanking rows) × line time; a grab returns
 after exposure + readout + transfer (2 bytes per pixel over the link).
-Faults: dropped frames and timeouts make `grab` raise `DeviceTimeout` after the timeout;
+Frame k of a camera draws its noise from `default_rng([noise_seed, k])`, so identical exposures
+give identical frames and a `FrameCache` can keep them. Faults: dropped frames and timeouts make `grab` raise `DeviceTimeout` after the timeout;
 saturated exposure pins the gain at its maximum and the exposure at 4× the set one; a disconnect cuts the link.
 """
 from __future__ import annotations
@@ -17,12 +19,14 @@ import numpy as np
 from device.clock import SimClock
 from device.config import StereoSettings
 from device.hal import DeviceTimeout, Frame, StereoCalibration, StereoFrames, TriggerMode
-from render.lights import PointLights
 from render.capture import camera_sensor, quadrature_bands, scene_led_spectrum
+from render.sensors import band_weights, digitise
+from render.sensors.sensor import falloff_map
 
 from .leds import MockLedDriver
 from .link import Link
-from .needle import composite_needle
+from .frame_cache import FrameCache
+from .needle import array_lights, composite_needle
 from .polarizer import MockPolarizer
 from .render_cache import RenderCache
 from .robot import MockRobot
@@ -31,6 +35,8 @@ from .world import World
 
 __all__ = ["MockCamera", "MockStereoRig", "CameraFaults", "render_seed"]
 
+#: Rays per pixel side cast against the needle (edges anti-aliased to 1/16 of a pixel).
+NEEDLE_SUPERSAMPLE = 4
 #: A saturated-exposure fault pins the gain at its maximum and the exposure at this multiple of the set one.
 SATURATION_EXPOSURE_FACTOR = 4.0
 
@@ -66,7 +72,8 @@ class MockCamera:
     """Implements `device.hal.Camera` for one posed scene camera."""
 
     def __init__(self, clock: SimClock, world: World, leds: MockLedDriver, polarizer: MockPolarizer, robot: MockRobot,
-                 camera_name: str, settings: StereoSettings, cache: RenderCache, rng: np.random.Generator) -> None:
+                 camera_name: str, settings: StereoSettings, cache: RenderCache, noise_seed: int,
+                 frames: FrameCache | None = None) -> None:
         self.clock = clock
         self.world = world
         self.leds = leds
@@ -75,7 +82,8 @@ class MockCamera:
         self.name = camera_name
         self.settings = settings
         self.cache = cache
-        self.rng = rng
+        self.noise_seed = int(noise_seed)
+        self.frames = frames
         self.link = Link(camera_name)
         self.faults = CameraFaults()
         names = [c.name for c in world.rest_scene.all_cameras()]
@@ -97,6 +105,7 @@ class MockCamera:
         self.bands_nm = quadrature_bands(self._spectrum, self._sensor.filter, self._sensor.emva.qe,
                                          len(world.rest_scene.render.bands_nm))
         self._sensor.emva.check_exposure(self.exposure_s, self.gain)
+        self._electrons = self._electron_map()
 
     # -- settings ---------------------------------------------------------------------------------
     def open(self) -> None:
@@ -130,6 +139,7 @@ class MockCamera:
         self.roi = check_roi(roi_px, self.full_camera.width_px, self.full_camera.height_px)
         self._states.clear()
         self._sensor = camera_sensor(self.world.rest_scene, roi_camera(self.full_camera, self.roi))
+        self._electrons = self._electron_map()
 
     def set_trigger(self, mode: TriggerMode) -> None:
         self.link.require()
@@ -161,8 +171,8 @@ class MockCamera:
 
     # -- imaging ----------------------------------------------------------------------------------
     def state(self) -> tuple:
-        """(scene geometry, LEDs, ROI camera, cached render, radiance scale) for the present arm offset, LED
-        pattern and polariser angle; scenes and renders are built once per distinct state."""
+        """(key, scene geometry, LEDs, ROI camera, cached render, radiance scale) for the present arm
+        offset, LED pattern and polariser angle; scenes and renders are built once per distinct state."""
         pattern = self.leds.channel_scale()
         peak = float(pattern.max()) if pattern.size else 0.0
         relative = pattern / peak if peak > 0 else pattern
@@ -176,28 +186,48 @@ class MockCamera:
             if peak > 0:
                 entry = self.cache.get(scene, camera, self.bands_nm, self.settings.spp,
                                        render_seed(self.settings.render_seed, self.index))
-            lights = PointLights.from_led_arrays(scene.leds) if scene.leds else None
+            lights = array_lights(scene) if scene.leds else None
             self._states[key] = (scene.geometry(), lights, camera, entry)
         geometry, lights, camera, entry = self._states[key]
-        return geometry, lights, camera, entry, peak
+        return key + (round(peak, 12),), geometry, lights, camera, entry, peak
 
     def radiance(self) -> np.ndarray:
         """What the camera's pixels receive now (bands × H × W, W m⁻² sr⁻¹), needle included."""
-        geometry, lights, camera, entry, scale = self.state()
+        _, geometry, lights, camera, entry, scale = self.state()
         if entry is None:
             return np.zeros((len(self.bands_nm), camera.height_px, camera.width_px))
         hub, tip = self.world.to_arm(self.robot.needle_state())
         bands = [composite_needle(band, geometry, lights, camera, hub, tip, self.robot.settings.needle_diameter_mm,
-                                  self.robot.settings.needle_diffuse_albedo) for band in entry.radiance]
+                                  self.robot.settings.needle_diffuse_albedo, NEEDLE_SUPERSAMPLE) for band in entry.radiance]
         return np.stack(bands) * scale
 
+    def _electron_map(self) -> np.ndarray:
+        """Photo-electrons per (W m⁻² sr⁻¹ · s) for each band and pixel: band weight (LED spectrum ×
+        filter × QE) × throughput × cos⁴ falloff, as `render.sensors.Sensor.expose` computes them."""
+        weights = band_weights(self.bands_nm, self._spectrum, self._sensor.filter, self._sensor.emva.qe)
+        falloff = falloff_map(self._sensor.camera, self._sensor.optics)
+        per_pixel = self._sensor.optics.throughput_m2_sr() * (1.0 if falloff is None else falloff)
+        return weights[:, None, None] * per_pixel
+
     def capture(self, trigger_s: float) -> Frame:
-        """Expose a frame whose exposure starts at `trigger_s` (the state then), without advancing time."""
+        """Expose a frame whose exposure starts at `trigger_s` (the state then), without advancing
+        time: mean electrons = Σ_b radiance_b × electron map_b × exposure, then the EMVA 1288
+        noise and digitisation of `render.sensors.digitise`."""
         exposure, gain = self.effective_settings()
-        frame = self._sensor.expose(self.radiance(), self.bands_nm, self._spectrum, exposure, gain, self.rng)
         self.frame_id += 1
-        return Frame(frame.dn, trigger_s + exposure, self.frame_id, exposure, gain, self.roi,
-                     self._sensor.emva.temperature_c, frame.metadata["saturated_fraction"], self._sensor.emva.max_dn,
+        key = (self.index, self.state()[0], tuple(np.round(self.robot.needle_state().ravel(), 6)), exposure, gain,
+               self.roi, self.noise_seed, self.frame_id)
+        cached = None if self.frames is None else self.frames.get(key)
+        if cached is None:
+            mean = np.einsum("bhw,bhw->hw", self.radiance(), self._electrons) * exposure
+            rng = np.random.default_rng([self.noise_seed, self.frame_id])  # fresh noise, reproducible per frame
+            dn, saturated = digitise(mean, self._sensor.emva, exposure, gain, rng)
+            cached = (dn, float(np.mean(saturated)))
+            if self.frames is not None:
+                self.frames.put(key, *cached)
+        dn, saturated_fraction = cached
+        return Frame(dn, trigger_s + exposure, self.frame_id, exposure, gain, self.roi,
+                     self._sensor.emva.temperature_c, saturated_fraction, self._sensor.emva.max_dn,
                      {"camera": self.name, "bands_nm": list(map(float, self.bands_nm))})
 
     def next_trigger_s(self) -> float:

@@ -5,8 +5,10 @@ per pixel (a k×k grid) are cast from the camera; a ray that meets the needle be
 misses the skin) sees the needle, which reflects the LED light diffusely with `albedo` (its
 depolarised part: the polarisation-keeping specular glint of the metal is taken as removed by the
 crossed polarisers), so through polarisers it passes (T1 + T2)/2 at the LED and again at the camera.
-The pixel is the coverage-weighted mean of needle and skin radiance. The part inside the tissue is
-hidden by the skin; the needle's shadow on the skin and its occlusion of LED light are not modelled.
+The pixel is the coverage-weighted mean of needle and skin radiance, the needle's radiance taken at
+the hit nearest the pixel centre, lit by each LED array as one source at its diodes' centroid (the
+arrays are < 30 mm across at > 100 mm). The part inside the tissue is hidden by the skin; the
+needle's shadow on the skin and its occlusion of LED light are not modelled.
 """
 from __future__ import annotations
 
@@ -20,7 +22,7 @@ from render.lights import PointLights
 from render.skin_interface import POLARIZER_T1, POLARIZER_T2
 from render.truth import capsule_entry, skin_hit
 
-__all__ = ["composite_needle"]
+__all__ = ["array_lights", "composite_needle"]
 
 #: W mm⁻² sr⁻¹ → W m⁻² sr⁻¹.
 _PER_MM2_TO_PER_M2 = 1e6
@@ -44,6 +46,17 @@ def _footprint(camera, hub: np.ndarray, tip: np.ndarray, margin_px: float) -> tu
     return None if x0 > x1 or y0 > y1 else (x0, y0, x1, y1)
 
 
+def array_lights(scene) -> PointLights:
+    """One point source per LED array: its diodes' centroid and mean axis, their summed intensity."""
+    diodes = PointLights.from_led_arrays(scene.leds)
+    counts = [len(led.diode_positions_mm()) for led in scene.leds]
+    starts = np.cumsum([0] + counts[:-1])
+    axes = np.add.reduceat(diodes.axes, starts)
+    return PointLights(np.add.reduceat(diodes.positions_mm, starts) / np.asarray(counts)[:, None],
+                       axes / np.linalg.norm(axes, axis=1, keepdims=True), np.add.reduceat(diodes.intensity_w_sr, starts),
+                       diodes.exponent[starts], None if diodes.polarizer_axes is None else diodes.polarizer_axes[starts])
+
+
 def _needle_radiance(points: np.ndarray, normals: np.ndarray, lights: PointLights, albedo: float,
                      polarisation: float) -> np.ndarray:
     """Lambertian radiance (W m⁻² sr⁻¹) of needle points lit by every diode."""
@@ -60,7 +73,7 @@ def composite_needle(radiance: np.ndarray, geometry, lights: PointLights, camera
                      tip_mm: np.ndarray, diameter_mm: float, albedo: float, supersample: int = 3) -> np.ndarray:
     """`radiance` (H×W, W m⁻² sr⁻¹, the skin without the needle) with the needle drawn in.
 
-    `geometry` is the scene's `SceneGeometry`, `lights` its LEDs (`PointLights.from_led_arrays`),
+    `geometry` is the scene's `SceneGeometry`, `lights` its LEDs (`array_lights`),
     `camera` a posed `scenes.Camera` of the scene; hub and tip in the scene's world frame (mm)."""
     out = np.array(radiance, dtype=np.float64, copy=True)
     radius = diameter_mm / 2
@@ -84,7 +97,16 @@ def composite_needle(radiance: np.ndarray, geometry, lights: PointLights, camera
     sees_needle = np.isfinite(t_needle) & (~hit_skin | (t_needle < np.nan_to_num(t_skin, nan=np.inf)))
     if not np.any(sees_needle):
         return out
-    points = origin + t_needle[sees_needle, None] * rays[sees_needle]
+    shape = (y1 - y0 + 1, x1 - x0 + 1, k * k)
+    hits = sees_needle.reshape(shape)
+    coverage = hits.mean(axis=-1)
+    # one radiance per covered pixel: at the hit nearest the pixel centre
+    centre_rank = np.argsort(np.hypot(*np.meshgrid(offsets, offsets, indexing="ij")).ravel())
+    ranked = hits[..., centre_rank]
+    first = centre_rank[np.argmax(ranked, axis=-1)]
+    covered = coverage > 0
+    flat = (np.arange(shape[0] * shape[1]).reshape(shape[:2]) * k * k + first)[covered]
+    points = origin + t_needle[flat, None] * rays[flat]
     axis = (tip_mm - hub_mm) / np.linalg.norm(tip_mm - hub_mm)
     along = np.clip((points - hub_mm) @ axis, 0.0, np.linalg.norm(tip_mm - hub_mm))
     normals = points - (hub_mm + along[:, None] * axis)
@@ -92,11 +114,8 @@ def composite_needle(radiance: np.ndarray, geometry, lights: PointLights, camera
     unpolarised = (POLARIZER_T1 + POLARIZER_T2) / 2
     polarisation = (unpolarised if lights.polarizer_axes is not None else 1.0) * (
         unpolarised if camera.polarizer_deg is not None else 1.0)
-    needle = np.zeros(len(rays))
-    needle[sees_needle] = _needle_radiance(points, normals, lights, albedo, polarisation)
-    shape = (y1 - y0 + 1, x1 - x0 + 1, k * k)
-    coverage = sees_needle.reshape(shape).mean(axis=-1)
-    needle_mean = needle.reshape(shape).sum(axis=-1) / np.maximum(sees_needle.reshape(shape).sum(axis=-1), 1)
+    needle = np.zeros(shape[:2])
+    needle[covered] = _needle_radiance(points, normals, lights, albedo, polarisation)
     window = out[y0:y1 + 1, x0:x1 + 1]
-    out[y0:y1 + 1, x0:x1 + 1] = (1 - coverage) * window + coverage * needle_mean
+    out[y0:y1 + 1, x0:x1 + 1] = (1 - coverage) * window + coverage * needle
     return out

@@ -3,9 +3,11 @@
 Rendering takes seconds to minutes per frame, so a mock camera never renders the same thing twice:
 results are kept in memory, looked up in the renders shipped with the package (`cache/`, made by
 `veinbench device cache`), then in an optional folder, and only rendered (through
-`render.image.CameraRenderer`) when none has them. Every entry is keyed by a SHA-256 of the
-complete scene and camera description, the bands (nm), the samples per pixel and the seed, so a
-changed scene, LED setting, polariser or ROI is a different entry. Radiance is W m⁻² sr⁻¹ for
+`render.image.CameraRenderer`) when none has them. Every entry is keyed by a SHA-256 of what
+determines the radiance (the scene's tissue, veins, LEDs and render settings, the optical
+coefficients of every region at every band; the camera's pose, intrinsics, distortion and
+polariser), the bands (nm), the samples per pixel and the seed, so a
+changed scene, LED setting, polariser or ROI is a different entry, while an exposure change is not. Radiance is W m⁻² sr⁻¹ for
 every LED at its scene intensity (`render.image.BandImage.radiance`).
 """
 from __future__ import annotations
@@ -35,11 +37,27 @@ class CachedRender:
     metadata: dict[str, Any]
 
 
+#: Fields that do not change a camera's rendered radiance: names, the sensor behind the lens (its
+#: exposure, sensor file and filter act after rendering), the other cameras, and the render
+#: settings passed explicitly.
+_SCENE_IGNORED = ("name", "description", "cameras", "stereo_pairs")
+_RENDER_IGNORED = ("spp", "seed")
+_CAMERA_IGNORED = ("name", "exposure_s", "sensor", "filter")
+
+
 def render_key(scene, camera, bands_nm, spp: int, seed: int) -> str:
-    """Hex SHA-256 of everything that determines a render."""
+    """Hex SHA-256 of everything that determines the rendered radiance of `camera` in `scene`,
+    including the optical coefficients `materials` gives each region at each band (so a changed
+    tissue model is a different entry too)."""
+    from render.scene_optics import region_coefficients
+
+    scene_data = {k: v for k, v in scene.model_dump(mode="json").items() if k not in _SCENE_IGNORED}
+    scene_data["render"] = {k: v for k, v in scene_data["render"].items() if k not in _RENDER_IGNORED}
+    optics = [[np.round(c, 12).tolist() for c in region_coefficients(scene, float(b))] for b in np.atleast_1d(bands_nm)]
     payload = {
-        "scene": scene.model_dump(mode="json"),
-        "camera": camera.model_dump(mode="json"),
+        "scene": scene_data,
+        "optics": optics,
+        "camera": {k: v for k, v in camera.model_dump(mode="json").items() if k not in _CAMERA_IGNORED},
         "bands_nm": [float(b) for b in np.atleast_1d(bands_nm)],
         "spp": int(spp),
         "seed": int(seed),

@@ -33,6 +33,9 @@ def roi_camera(camera: Camera, roi_px: Sequence[int]) -> Camera:
     x0, y0, w, h = check_roi(roi_px, camera.width_px, camera.height_px)
     if (x0, y0, w, h) == (0, 0, camera.width_px, camera.height_px):
         return camera
+    if not (x0 <= camera.cx <= x0 + w - 1 and y0 <= camera.cy <= y0 + h - 1):
+        raise ValueError(f"roi_px: the window {list(roi_px)} must contain the principal point "
+                         f"({camera.cx:g}, {camera.cy:g}) px (the sensor model needs it inside the image)")
     return camera.model_copy(update={"width_px": w, "height_px": h, "cx": camera.cx - x0, "cy": camera.cy - y0})
 
 

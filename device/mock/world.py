@@ -53,8 +53,8 @@ class World:
         self.arm_offset_mm = np.zeros(3)
 
     def move_arm(self, offset_mm: np.ndarray) -> None:
-        """Displace the arm by `offset_mm` (device frame, mm) from where it is now."""
-        self.arm_offset_mm = self.arm_offset_mm + np.asarray(offset_mm, float).reshape(3)
+        """Put the arm `offset_mm` (device frame, mm) away from where it lay at the start."""
+        self.arm_offset_mm = np.asarray(offset_mm, float).reshape(3).copy()
 
     def scene(self) -> Scene:
         """The scene as the cameras now see it (rig moved by minus the arm offset)."""

@@ -44,6 +44,13 @@ watchdog:
   timeout_s: 0.5
 procedure:
   detector: chen2013
+  detector_params:           # paper 2's chain, scaled to this window (0.37 mm/px; vein shadows ~4 px sigma, 3-4 % deep)
+    dog_sigma_large_px: 20.0
+    lowpass_sigma_px: 3.0
+    scales_px: [5.0, 8.0]
+    line_length_px: 81.0
+    line_samples: 21
+    min_length_px: 80
   insertion_angle_deg: 30.0
   insertion_speed_mm_s: 20.0
 campaign_arm_offsets_mm:
