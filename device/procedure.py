@@ -132,6 +132,7 @@ class Procedure:
         self._line: tuple[np.ndarray, np.ndarray] | None = None
         self._pixel_offsets: list[np.ndarray] = [np.zeros((2, 2)), np.zeros((2, 2))]
         self._inserted_s: float | None = None
+        self._last_frames: StereoFrames | None = None
         self.references: dict[str, float] = {}
         self._started = self.clock.now
 
@@ -203,6 +204,7 @@ class Procedure:
                 self._wait(self.settings.cycle_s)
                 continue
             self.safety.clear("exposure_saturated")
+            self._last_frames = frames
             return frames
 
     def _move(self, targets: dict[str, float], check: bool = True) -> None:
@@ -591,6 +593,13 @@ class Procedure:
         return {"needle": "retracted" if retracted else "retracted_by_fail_safe",
                 "leds": "off" if leds_off else "off_by_fail_safe", "robot": "halted_by_fail_safe"}
 
+    def _snapshot_last(self, label: str) -> None:
+        """The newest usable left frame, labelled, for the report."""
+        if self._last_frames is not None:
+            frame = self._last_frames.left
+            overlays = {} if self.plan is None else {"site": self.plan.site.left_px}
+            self.snapshots.append(Snapshot(frame.timestamp_s, label, frame.image_dn / frame.max_dn, overlays))
+
     def run(self) -> ProcedureResult:
         """Run the procedure once and return what happened."""
         started = self._started = self.clock.now
@@ -607,6 +616,7 @@ class Procedure:
             outcome, reason, condition = "aborted", str(err), err.condition
             recalibrate = err.condition == "pose_mismatch"
             self.log("abort", condition=err.condition, why=str(err), recalibration_requested=recalibrate)
+            self._snapshot_last(f"abort_{err.condition}")
             final = self._safe_stop()
         except ProcedureFailure as err:
             outcome, reason = "failed", str(err)

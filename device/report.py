@@ -4,7 +4,7 @@ The report holds at least `outcome` (success | aborted | failed), `tip_to_vein_a
 truth; null unless the needle was placed and the devices are simulated), `time_to_completion_s`
 (simulated, from start to the end of the run) and `faults`: every injected fault with when it was
 due, struck and cleared and what the procedure saw and did. Frames are PNGs of the left camera,
-3× enlarged, with the vein mask (cyan), the chosen site (red), the planned needle line (yellow)
+2× enlarged, with the vein mask (cyan), the chosen site (red), the planned needle line (yellow)
 and the measured needle (green, hub in magenta).
 """
 from __future__ import annotations
@@ -22,17 +22,28 @@ from .safety import FAULT_CONDITIONS
 
 __all__ = ["build_report", "describe_faults", "write_frames", "write_report"]
 
-SCALE = 3
+SCALE = 2
 
 
-def describe_faults(records: list[FaultRecord], events: list[dict[str, Any]], ended_s: float, outcome: str) -> list[dict]:
+def describe_faults(records: list[FaultRecord], events: list[dict[str, Any]], ended_s: float, outcome: str,
+                    references: dict[str, float]) -> list[dict]:
     """Each fault with the first matching condition the procedure raised after it struck, and its reaction."""
     out = []
     for record in records:
         entry = record.as_dict()
-        condition = FAULT_CONDITIONS[record.fault.kind]
+        kind = record.fault.kind
+        condition = FAULT_CONDITIONS[kind]
         if record.struck_s is None:
             entry["reaction"] = f"did not strike: the run ended at {ended_s:.3f} s, before it was due"
+            out.append(entry)
+            continue
+        if kind == "arm_move" and record.struck_s <= references.get("scan_s", -1.0):
+            entry["reaction"] = "struck before the scan: the site was found on the arm where it then lay"
+            out.append(entry)
+            continue
+        if kind == "encoder_slip" and record.struck_s <= references.get("calibration_s", -1.0):
+            entry["reaction"] = ("struck before the needle calibration, which measured the needle against the "
+                                 "slipped encoders: absorbed")
             out.append(entry)
             continue
         seen = next((e for e in events if e["kind"] == "condition" and e["condition"] == condition
@@ -71,7 +82,7 @@ def build_report(config, seed: int, result, records: list[FaultRecord], truth: d
         "time_to_completion_s": result.ended_s - result.started_s,
         "time_to_insertion_s": None if result.inserted_s is None else result.inserted_s - result.started_s,
         "final_state": result.final_state,
-        "faults": describe_faults(records, result.events, result.ended_s, result.outcome),
+        "faults": describe_faults(records, result.events, result.ended_s, result.outcome, result.references),
         "site": None if plan is None else {
             "psi": plan.site.psi, "left_px": plan.site.left_px.tolist(), "surface_mm": plan.site.surface_mm.tolist(),
             "axis_mm": plan.site.axis_mm.tolist(), "tangent": plan.site.tangent.tolist(),
