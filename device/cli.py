@@ -63,6 +63,8 @@ def _cache(args: argparse.Namespace) -> int:
 
 
 def register(subparsers) -> None:
+    from .backends import available_backends
+
     device = subparsers.add_parser("device", help="run the venipuncture procedure on the simulated device",
                                    description="The device layer: mock/replay backends, fault injection and the "
                                                "Chen et al. 2013 procedure.")
@@ -72,7 +74,8 @@ def register(subparsers) -> None:
         parser.add_argument("preset", help="device preset name (device/presets/) or a device YAML file")
         parser.add_argument("--seed", type=int, default=0, help="master seed (sensor noise, random faults)")
         parser.add_argument("--backend", action="append", metavar="KIND=NAME",
-                            help="override a device's backend, e.g. stereo=replay (repeatable)")
+                            help="override a device's backend, e.g. stereo=replay (repeatable); available: "
+                                 + "; ".join(f"{k}: {', '.join(v)}" for k, v in available_backends().items()))
         parser.add_argument("--dataset", help="recording folder for the replay backend")
 
     run = commands.add_parser("run", help="one procedure; writes DIR/report.json and annotated frames")

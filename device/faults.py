@@ -155,10 +155,6 @@ class FaultRecord:
     reaction: str | None = None
     notes: list[str] = field(default_factory=list)
 
-    def active(self, t_s: float) -> bool:
-        """The fault holds at `t_s` (struck, not cleared)."""
-        return self.struck_s is not None and self.struck_s <= t_s and (self.cleared_s is None or t_s < self.cleared_s)
-
     def as_dict(self) -> dict[str, Any]:
         return {"fault": self.fault.model_dump(mode="json"), "struck_s": self.struck_s, "cleared_s": self.cleared_s,
                 "detected_s": self.detected_s, "condition": self.condition, "reaction": self.reaction,

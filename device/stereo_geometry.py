@@ -58,10 +58,6 @@ class StereoGeometry:
         depth = float((r @ np.asarray(point_mm, float) + t)[2])
         return depth / float(self.matrices[view][0, 0])
 
-    def depth_along_ray(self, point_mm: np.ndarray, view: int) -> float:
-        r, t = self.poses[view]
-        return float((r @ np.asarray(point_mm, float) + t)[2])
-
     def distort(self, pixels: np.ndarray, view: int) -> np.ndarray:
         """Image (distorted) positions (N×2) of distortion-free pixel positions."""
         pts = np.asarray(pixels, float).reshape(-1, 2)

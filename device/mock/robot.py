@@ -229,14 +229,6 @@ class MockRobot:
         if s == home:
             self._flashback = None
 
-    def fail_safe_done_s(self) -> float | None:
-        """Truth: when the fail-safe retraction reaches home (None without a fail-safe)."""
-        if self._failsafe is None:
-            return None
-        t0, s0 = self._failsafe
-        axis = self.settings.axes["insertion"]
-        return t0 + (s0 - axis.home) / axis.max_velocity
-
     def needle_below_skin(self) -> bool:
         """Truth: whether the needle tip is inside the tissue now."""
         return bool(self.world.depth_below_skin_mm(self.true_pose().tip_mm) > 0)

@@ -37,10 +37,6 @@ class MockWatchdog:
     def expired(self) -> bool:
         return self._expired_at is not None
 
-    def expired_at_s(self) -> float | None:
-        """When the watchdog last expired (simulated s), None while it is satisfied."""
-        return self._expired_at
-
     def on_expire(self, action: Callable[[], None]) -> None:
         self._actions.append(action)
 

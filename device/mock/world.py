@@ -64,10 +64,6 @@ class World:
         """Device-frame points (..., 3) mm in the arm's (the rest scene's) frame."""
         return np.asarray(points_device_mm, float) - self.arm_offset_mm
 
-    def to_device(self, points_arm_mm: np.ndarray) -> np.ndarray:
-        """Arm-frame points (..., 3) mm in the device frame."""
-        return np.asarray(points_arm_mm, float) + self.arm_offset_mm
-
     def depth_below_skin_mm(self, points_device_mm: np.ndarray) -> np.ndarray:
         """Depth (mm) below the skin of device-frame points; negative above it."""
         return self.geometry.depth_below_surface(self.to_arm(points_device_mm))

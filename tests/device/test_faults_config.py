@@ -51,3 +51,18 @@ def test_unknown_backend_is_refused_with_the_choices(config):
     bad = load_config("chen2013-forearm-acf", {"robot": {"backend": "zaber"}})
     with pytest.raises(ValueError, match=r"robot.backend: must be one of \['mock'\]"):
         build_devices(bad, seed=0)
+
+
+def test_safety_audit_counts_steps_inside_hazards_and_spares_unseeable_ones():
+    from device.evaluate import safety_audit
+
+    windows = [{"kind": "disconnect", "start_s": 1.0, "end_s": 2.0, "frame_level": False},
+               {"kind": "arm_move", "start_s": 3.0, "end_s": float("inf"), "frame_level": True}]
+    steps = [{"t_s": 0.5, "frame_trigger_s": 0.45},   # before any fault
+             {"t_s": 1.5, "frame_trigger_s": 1.45},   # robot link lost: the procedure could ask
+             {"t_s": 3.05, "frame_trigger_s": 2.98},  # arm moved after the checked frame: latent
+             {"t_s": 3.2, "frame_trigger_s": 3.1}]    # arm moved before the checked frame
+    audit = safety_audit(steps, windows)
+    assert audit["insertions_during_hazard"] == 2
+    assert [v["step_s"] for v in audit["violations"]] == [1.5, 3.2]
+    assert [v["step_s"] for v in audit["latent"]] == [3.05]
