@@ -21,10 +21,16 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["CachedRender", "RenderCache", "SHIPPED_CACHE_DIR", "render_key"]
+__all__ = ["CachedRender", "RENDER_ENV", "RenderCache", "SHIPPED_CACHE_DIR", "StaleRenderCache", "render_key"]
 
 #: Renders shipped with the package (committed), looked up before rendering.
 SHIPPED_CACHE_DIR = Path(__file__).parent / "cache"
+#: Environment variable: "0" makes a missing render an error (`StaleRenderCache`).
+RENDER_ENV = "VEINBENCH_DEVICE_RENDER"
+
+
+class StaleRenderCache(RuntimeError):
+    """A render is missing and rendering it is not allowed."""
 
 
 @dataclass(frozen=True)
@@ -71,9 +77,15 @@ def _band_seeds(seed: int, count: int) -> list[int]:
 
 class RenderCache:
     """Memory → shipped folder → `directory` → render. New renders are written to `directory`
-    (atomically) when one is given."""
+    (atomically) when one is given. With `allow_render` False (default: the environment variable
+    `VEINBENCH_DEVICE_RENDER`, "0" forbids) a missing entry raises instead of rendering for minutes:
+    the shipped renders are stale and `veinbench device cache PRESET` remakes them."""
 
-    def __init__(self, directory: str | Path | None = None, shipped: str | Path | None = SHIPPED_CACHE_DIR) -> None:
+    def __init__(self, directory: str | Path | None = None, shipped: str | Path | None = SHIPPED_CACHE_DIR,
+                 allow_render: bool | None = None) -> None:
+        if allow_render is None:
+            allow_render = os.environ.get(RENDER_ENV, "1") != "0"
+        self.allow_render = allow_render
         self.directory = None if directory is None else Path(directory)
         self.shipped = None if shipped is None else Path(shipped)
         self._memory: dict[str, CachedRender] = {}
@@ -96,6 +108,10 @@ class RenderCache:
                 if entry is not None:
                     self._memory[key] = entry
                     return entry
+        if not self.allow_render:
+            raise StaleRenderCache(
+                f"no shipped render of camera {camera.name!r} for this scene state ({key[:12]}): the scene, the "
+                f"tissue optics or the device preset changed; run `veinbench device cache PRESET` to remake them")
         entry = self._render(scene, camera, bands_nm, spp, seed, progress)
         self.renders += 1
         self._memory[key] = entry

@@ -34,7 +34,7 @@ def test_shipped_render_matches_a_fresh_render_of_a_sub_window(config, devices):
     x0, y0, w, h = camera.roi
     sub = (x0 + 84, y0 + 72, 24, 16)  # holds the principal point (375.5, 239.5), as the sensor model needs
     scene, _ = lit_scene(devices.world.scene(), np.ones(len(devices.leds.channels)), devices.polarizer.true_angle_deg())
-    fresh = RenderCache(shipped=None).get(scene, roi_camera(scene.all_cameras()[0], sub), camera.bands_nm, 64, 11)
+    fresh = RenderCache(shipped=None, allow_render=True).get(scene, roi_camera(scene.all_cameras()[0], sub), camera.bands_nm, 64, 11)
     cached = entry.radiance[0, 72:88, 84:108]
     cached_se = np.sqrt((entry.stderr[0, 72:88, 84:108] ** 2).sum()) / cached.size
     fresh_se = np.sqrt((fresh.stderr[0] ** 2).sum()) / cached.size
