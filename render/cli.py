@@ -6,6 +6,7 @@ import json
 import math
 
 from render.camera_views import scaled_camera
+from scenes import available_presets
 
 
 def _length_mm(text: str) -> float:
@@ -36,7 +37,7 @@ def register(subparsers) -> None:
         description="Linear radiance (W m^-2 sr^-1) of each camera of a scene at one wavelength, every LED at "
                     "its full radiant intensity; writes CAMERA_BANDnm.exr (radiance, stderr, subsurface, glare, "
                     "background), a PNG preview and render.json (resolved scene, seed, code version, units).")
-    render.add_argument("scene", help="preset name (see `veinbench render --list`) or a YAML/JSON scene file")
+    render.add_argument("scene", help=f"preset name ({', '.join(available_presets())}) or a YAML/JSON scene file")
     render.add_argument("--band", type=float, default=940.0, help="wavelength, nm (470-1700)")
     render.add_argument("--out", required=True, help="output folder")
     render.add_argument("--spp", type=int, default=None, help="samples per pixel (default: the scene's)")
