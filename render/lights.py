@@ -109,7 +109,9 @@ class LightSampler:
     @dr.syntax
     def irradiance_sum(self, x, normal, weight_fn):
         """Σ over every diode of weight_fn(direction, cos_to_normal) × irradiance (W/mm²) at
-        surface points x with outward normal `normal` (a symbolic loop over the diodes)."""
+        surface points x with outward normal `normal` (a symbolic loop over the diodes), and the
+        mean LED distance (mm) weighted by the same terms: the path a time-of-flight phasor of
+        the sum travels outside the skin (0 where nothing arrives)."""
         total = dr.zeros(mi.Float, dr.width(x))
         far = dr.zeros(mi.Float, dr.width(x))
         i = mi.UInt32(0)
@@ -123,10 +125,11 @@ class LightSampler:
             cos_a = dr.dot(direction, normal)
             intensity = dr.gather(mi.Float, self._i0, i) * dr.power(cos_emit, dr.gather(mi.Float, self._m, i))
             e = dr.select(cos_a > 0, intensity * cos_a / (dist * dist), 0.0)
-            total += weight_fn(direction, cos_a) * e
-            far += e * dist
+            weighted = dr.select(cos_a > 0, weight_fn(direction, cos_a) * e, 0.0)
+            total += weighted
+            far += weighted * dist
             i += 1
-        return total, far / dr.maximum(total, 1e-30)
+        return total, dr.select(total > 0, far / total, 0.0)
 
     def sample(self, x, u):
         """Choose diode floor(u·N) for points x: returns (direction to it, distance mm, intensity

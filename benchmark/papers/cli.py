@@ -9,7 +9,8 @@ def _run(args: argparse.Namespace) -> int:
     from .reproduce import full_settings, quick_settings, reproduce
 
     reproduce(args.out, quick_settings() if args.quick else full_settings(),
-              log=(lambda message: None) if args.quiet else (lambda message: print(message, flush=True)))
+              log=(lambda message: None) if args.quiet else (lambda message: print(message, flush=True)),
+              only=args.only)
     return 0
 
 
@@ -20,4 +21,6 @@ def register(subparsers) -> None:
     parser.add_argument("--quick", action="store_true",
                         help="tiny run (one paper-1 scene, 4 subjects, few samples; ~2 min) for tests")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    parser.add_argument("--only", choices=("paper1", "paper2"),
+                        help="run one paper and take the other's numbers from its JSON already in --out")
     parser.set_defaults(func=_run)

@@ -231,6 +231,15 @@ def _population_facts(records: list[dict[str, Any]], summary: dict[str, Any], ru
     ]
 
 
+def _reused(context: dict[str, Any], paper1: dict[str, Any], paper2: dict[str, Any]) -> str:
+    """Which paper `veinbench papers --only` took from an earlier run, and that run's code version."""
+    reused = context.get("reused")
+    if not reused:
+        return ""
+    earlier = (paper1 if reused == "paper1" else paper2)["context"]
+    return f" ({reused.replace('paper', 'paper ')} from an earlier run, code {earlier['code_version']})"
+
+
 def readme(path: str | Path, paper1: dict[str, Any], paper2: dict[str, Any], context: dict[str, Any]) -> None:
     """Write the README (module docstring) from the two JSON documents of `reproduce`."""
     s1, s2 = paper1["settings"], paper2["settings"]
@@ -251,7 +260,8 @@ def readme(path: str | Path, paper1: dict[str, Any], paper2: dict[str, Any], con
         "```",
         "",
         f"This run: {fmt(context['seconds'] / 60)} min on `{context['machine']}` (code {context['code_version']}); "
-        f"paper 1 {fmt(paper1['seconds'])} s, paper 2 {fmt(paper2['seconds'])} s. Numbers: `paper1.json`, `paper2.json` "
+        f"paper 1 {fmt(paper1['seconds'])} s, paper 2 {fmt(paper2['seconds'])} s{_reused(context, paper1, paper2)}. "
+        "Numbers: `paper1.json`, `paper2.json` "
         "(settings, tables, every subject). The renders are Monte Carlo path tracing with the similarity relation "
         "(error ≤ ~1 %, `results/interface_error.md`), one band at the LED peak (the monochromatic limit of the "
         "LED × filter × QE quadrature).",
@@ -310,19 +320,28 @@ def readme(path: str | Path, paper1: dict[str, Any], paper2: dict[str, Any], con
         "",
         *_table2_verdicts(paper1["table2"]),
         "",
-        "Why: the TOF camera sees light that travelled under the skin, so the phase of the return is delayed and "
-        "the measured surface lies 1-2 cm too deep at 850 nm in our renderer (the signed z bias above; ~1 cm on the "
-        "flat hand); a distance calibration on a target, as the paper did ([33]), does not remove it, an offset "
-        "calibrated on skin removes the bias but not the spread (the calibrated row subtracts the mean z error of the "
-        "registration points). Along each TOF pixel ray a too-long distance also shifts x and y in proportion to the "
-        "ray's slope (the TOF camera sits 90 mm beside the SWIR camera, so x shifts by ~0.2 × the z error), which is "
-        "most of the synthetic x error. The 2-D similarity from the control points is exact only for skin at the "
-        "depth of the points it was fitted to, so on the curved wrist and forearm, points off the limb's crest map "
-        "to neighbouring TOF pixels and, near the silhouette, onto the table (flying pixels): the maximum errors "
-        "(compare the planar hand's rows with the wrist's and forearm's). The paper's smaller z errors suggest its "
-        "skin sat closer to its calibration, or that real skin delays the 850 nm return less than our tissue model. "
-        "Along y (the limb's axis, at right angles to the cameras' 90 mm offset) neither effect acts, so our y errors "
-        "stay below the paper's, which also hold its hand-measured ground truth's own errors (the paper's Discussion).",
+        "Why: the TOF camera sees light that travelled under the skin, so the phase of its return is delayed and "
+        "the measured surface lies too deep: ~5 mm at 850 nm on the flat hand (test 1's signed z bias), as on a flat "
+        "forearm patch at 1 m (4.9 ± 0.2 mm, `tests/render/test_tof_render.py`, checked against an independent Monte "
+        "Carlo in `tests/render/test_tof_independent.py`). A distance calibration on a target, as the paper did "
+        "([33]), does not remove that delay; an offset calibrated on skin removes the bias but not the spread (the "
+        "calibrated row subtracts the mean z error of the registration points). Along each TOF pixel ray a too-long "
+        "distance also shifts x and y in proportion to the ray's slope (the TOF camera sits 90 mm beside the SWIR "
+        "camera, so x shifts by ~0.2 × the z error), which is much of the synthetic x error. The 2-D similarity "
+        "from the control points is exact only for skin at the depth of the points it was fitted to, so on the "
+        "curved wrist and forearm, points off the limb's crest map to neighbouring TOF pixels and, near the "
+        "silhouette, onto the table (flying pixels): the maximum errors, and mean z errors about twice the hand's "
+        "(compare the planar hand's rows with the wrist's and forearm's). The paper's smaller z errors (3.1 mm mean "
+        "absolute, against our 5.3 mm on the hand) suggest its skin sat closer to its calibration, or that real skin "
+        "delays the 850 nm return less than our tissue model. Along y (the limb's axis, at right angles to the "
+        "cameras' 90 mm offset) neither effect acts, so our y errors stay below the paper's, which also hold its "
+        "hand-measured ground truth's own errors (the paper's Discussion).",
+        "",
+        "Until December 2026 this table read a z bias of 16.6 mm: the renderer averaged the distance from each "
+        "skin exit to the LED with a weight other than the light's (the Fresnel transmittance T was missing from "
+        "the distance, adding D(1/T − 1)/2 to the distance at camera distance D: ~6 mm at this rig's 0.4 m, 16 mm "
+        "at 1 m). That was fixed (`render/lights.py`) and is guarded by a test that the skin bias does not depend "
+        "on the camera's distance.",
         "",
         "Figure: `paper1_position_errors.png`.",
         "",

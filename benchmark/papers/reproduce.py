@@ -7,6 +7,7 @@ show that the pipeline runs end to end.
 """
 from __future__ import annotations
 
+import json
 import platform
 import time
 from dataclasses import dataclass
@@ -69,11 +70,56 @@ def paper2_summary(records: list[dict[str, Any]], settings: Paper2Settings, fore
     }
 
 
-def reproduce(out: str | Path, settings: Settings, log: Callable[[str], None] = print) -> dict[str, Any]:
+def reproduce(out: str | Path, settings: Settings, log: Callable[[str], None] = print,
+              only: str | None = None) -> dict[str, Any]:
     """Run paper 1 and paper 2 with `settings` and write every output file into `out`; returns the
-    two JSON documents."""
+    two JSON documents. `only="paper1"` (or `"paper2"`) runs that paper alone and takes the other's
+    numbers from the JSON already in `out` (its own code version stays recorded in it)."""
+    if only not in (None, "paper1", "paper2"):
+        raise ValueError(f"only: must be 'paper1', 'paper2' or None, got {only!r}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    kept_doc = None
+    if only is not None:
+        other = "paper2" if only == "paper1" else "paper1"
+        path = out / f"{other}.json"
+        if not path.is_file():
+            raise ValueError(f"only: {only} alone needs {other}.json from an earlier run in {out}")
+        kept_doc = json.loads(path.read_text())
+        if kept_doc.get("context", {}).get("quick") != settings.quick:
+            raise ValueError(f"only: {path} is from a {'full' if settings.quick else 'quick'} run; run both papers")
+    if only == "paper2":
+        paper1 = kept_doc
+        paper1_seconds = 0.0
+    else:
+        paper1, paper1_seconds, results = _run_paper1(settings, log)
+    if only == "paper1":
+        paper2, paper2_seconds, records, kept = kept_doc, 0.0, None, None
+    else:
+        paper2, paper2_seconds, records, kept = _run_paper2(settings, log)
+    context = {"quick": settings.quick, "code_version": code_version(), "machine": platform.platform(),
+               "seconds": paper1_seconds + paper2_seconds, "reused": None if only is None else other}
+    if only != "paper2":
+        figures.paper1_segmentations(out / "paper1_segmentations.png", results)
+        figures.paper1_position_errors(out / "paper1_position_errors.png", paper1["table2"])
+        write_json(out / "paper1.json", {**paper1, "context": context})
+    if only != "paper1":
+        summary = paper2["summary"]
+        forearm = summary["forearm_length_mm"]
+        figures.paper2_detection(out / "paper2_detection.png", summary["overall"])
+        figures.paper2_trends(out / "paper2_trends.png", records, summary["regression"], forearm)
+        figures.paper2_groups(out / "paper2_groups.png", summary["groups"])
+        figures.paper2_shadows(out / "paper2_shadows.png", records, settings.paper2.rule.min_contrast)
+        figures.paper2_threshold(out / "paper2_threshold.png", summary["threshold_sweep"],
+                                 settings.paper2.rule.min_contrast)
+        figures.paper2_frames(out / "paper2_frames.png", kept, records)
+        write_json(out / "paper2.json", {**paper2, "context": context})
+    readme(out / "README.md", paper1, paper2, context)
+    log(f"wrote {out} in {context['seconds']:.0f} s")
+    return {"paper1": paper1, "paper2": paper2, "context": context}
+
+
+def _run_paper1(settings: Settings, log: Callable[[str], None]) -> tuple[dict[str, Any], float, list]:
     start = time.perf_counter()
     results, registration = run_paper1(settings.paper1, progress=log)
     paper1_seconds = time.perf_counter() - start
@@ -84,7 +130,10 @@ def reproduce(out: str | Path, settings: Settings, log: Callable[[str], None] = 
               "registration": {"rotation_rad": transform.rotation_rad, "scale": transform.scale,
                                "translation_px": transform.translation_px, "inliers": registration["inliers"],
                                "pairs": registration["pairs"], "skin_z_offset_mm": registration["skin_z_offset_mm"]}}
+    return paper1, paper1_seconds, results
 
+
+def _run_paper2(settings: Settings, log: Callable[[str], None]) -> tuple[dict[str, Any], float, list, dict]:
     start = time.perf_counter()
     last = [start]
 
@@ -98,21 +147,5 @@ def reproduce(out: str | Path, settings: Settings, log: Callable[[str], None] = 
     forearm = float(base_scene(settings.paper2).site.length_mm)
     paper2 = {"settings": settings.paper2.record(), "summary": paper2_summary(records, settings.paper2, forearm),
               "subjects": records, "seconds": paper2_seconds}
-    context = {"quick": settings.quick, "code_version": code_version(), "machine": platform.platform(),
-               "seconds": paper1_seconds + paper2_seconds}
-
-    figures.paper1_segmentations(out / "paper1_segmentations.png", results)
-    figures.paper1_position_errors(out / "paper1_position_errors.png", tables["table2"])
-    summary = paper2["summary"]
-    figures.paper2_detection(out / "paper2_detection.png", summary["overall"])
-    figures.paper2_trends(out / "paper2_trends.png", records, summary["regression"], forearm)
-    figures.paper2_groups(out / "paper2_groups.png", summary["groups"])
-    figures.paper2_shadows(out / "paper2_shadows.png", records, settings.paper2.rule.min_contrast)
-    figures.paper2_threshold(out / "paper2_threshold.png", summary["threshold_sweep"], settings.paper2.rule.min_contrast)
-    figures.paper2_frames(out / "paper2_frames.png", kept, records)
-    write_json(out / "paper1.json", {**paper1, "context": context})
-    write_json(out / "paper2.json", {**paper2, "context": context})
-    readme(out / "README.md", paper1, paper2, context)
-    log(f"wrote {out} in {context['seconds']:.0f} s")
-    return {"paper1": paper1, "paper2": paper2, "context": context}
+    return paper2, paper2_seconds, records, kept
 

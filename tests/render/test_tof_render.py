@@ -59,14 +59,15 @@ def test_white_diffuse_target_at_1m_is_unbiased_within_noise():
 
 
 def skin_bias_mm(tissue):
-    """Mean (TOF distance − true distance to the skin) on the central pixels, and its standard error."""
+    """Mean (TOF distance − true distance to the skin) over the frame, and its standard error (the
+    sensor's phase noise, ~6 mm per pixel, dominates it)."""
     camera = tof_camera(0.0, DISTANCE_MM, 400.0)
     data = scene_data([200.0, 200.0], camera, similarity=False)  # full-g transport for the path lengths
     data["layers"] = {name: {"tissue": values} for name, values in tissue.items()}
     shot = capture(scenes.Scene.from_data(data), seed=11, spp=16).cameras["tof"]
     assert shot.truth.roi.all() and not shot.tof.saturated.any()
     radial = np.linalg.norm(shot.truth.surface_point_mm - np.array(camera["position_mm"]), axis=-1)
-    err = central(shot.tof.distance_mm - radial)
+    err = (shot.tof.distance_mm - radial).ravel()  # every pixel: the 100 mm view lies inside the patch
     return err.mean(), err.std(ddof=1) / math.sqrt(err.size)
 
 
@@ -76,6 +77,7 @@ def test_skin_depth_is_biased_deeper_the_less_the_tissue_absorbs():
     high, high_se = skin_bias_mm({"dermis": blood, "subcutaneous_fat": blood})
     print(f"\nTOF skin bias at 850 nm, 1 m: default tissue {low:.2f} ± {low_se:.2f} mm, "
           f"blood-rich dermis/fat {high:.2f} ± {high_se:.2f} mm")
+    # measured after the LED-distance weighting fix (seed 11): 4.9 ± 0.2 vs 2.0 ± 0.2 mm, 10 sigma apart
     assert high > 5 * high_se
     assert low - high > 5 * math.hypot(low_se, high_se)
 
@@ -92,5 +94,5 @@ def test_a_pixel_across_the_skin_edge_is_a_flying_pixel():
     rows = slice(8, 24)
     skin, table, edge = d[rows, 10:18].mean(), d[rows, 24:32].mean(), d[rows, 20]
     print(f"\nskin {skin:.0f} mm, table {table:.0f} mm, edge pixels {edge.min():.0f}-{edge.max():.0f} mm")
-    assert 1000.0 < skin < 1050.0 and abs(table - 1500.0) < 5.0
+    assert 1000.0 < skin < 1012.0 and abs(table - 1500.0) < 5.0  # skin ~5 mm deep (18 mm before the LED-distance fix)
     assert (edge > skin + 50.0).all() and (edge < table - 50.0).all()  # neither surface: a mixed return
