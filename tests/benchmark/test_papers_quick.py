@@ -83,3 +83,21 @@ def test_outputs_hold_both_papers_tables_and_figures(quick):
     assert f"| ≥ 1 of 3 veins | 98.0 % | 75.2 % | {100 * overall['940']['at_least_1']:.1f} %" in readme
     assert "veinbench papers --out results/papers" in readme and "Quick run" in readme
     assert len(docs["paper2"]["subjects"]) == quick_settings().paper2.population.size
+
+
+def test_one_paper_alone_keeps_the_other_papers_numbers(quick, tmp_path):
+    """`veinbench papers --only paper1` reruns paper 1 and takes paper 2 from the JSON already there,
+    saying so in the README; without that JSON, or with one from a full run, it refuses."""
+    out, _ = quick
+    paper2_before = (out / "paper2.json").read_bytes()
+    docs = reproduce(out, quick_settings(), log=lambda message: None, only="paper1")
+    assert (out / "paper2.json").read_bytes() == paper2_before
+    assert docs["context"]["reused"] == "paper2"
+    assert "(paper 2 from an earlier run, code " in (out / "README.md").read_text()
+    with pytest.raises(ValueError, match="only: paper1 alone needs paper2.json"):
+        reproduce(tmp_path, quick_settings(), log=lambda message: None, only="paper1")
+    full = json.loads(paper2_before)
+    full["context"]["quick"] = False
+    (tmp_path / "paper2.json").write_text(json.dumps(full))
+    with pytest.raises(ValueError, match="is from a full run"):
+        reproduce(tmp_path, quick_settings(), log=lambda message: None, only="paper1")
