@@ -1,10 +1,15 @@
-"""Image-level physics: polarised glare, vein contrast against wavelength, depth and skin type,
-absolute radiometry, and position independence. Each claim is checked beyond its Monte Carlo
-standard error (k standard errors, k = 3)."""
+"""Image-level physics: polariser transmission of glare and of depolarised subsurface light, vein
+contrast against wavelength, depth and skin type, and position independence. Each claim is
+checked beyond its Monte Carlo standard error (k standard errors, k = 3). Absolute radiometry
+(N diodes, inverse square, exact interface) is in test_image_radiometry.py."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
+
+import render.sensors
 
 from render.image import CameraRenderer
 from render.probe_scenes import contrast, ring_leds, strip_scene
@@ -42,37 +47,60 @@ def test_dark_skin_lowers_contrast_in_blue():
     assert ic_light - ic_dark > K_SIGMA * math.hypot(se_light, se_dark), (ic_light, ic_dark)
 
 
-def test_crossed_polarisers_remove_glare_but_keep_diffuse_light():
-    """LED polarisers at 0°, camera at 0° (parallel) or 90° (crossed): the specular glare drops by
-    ≥ 100× while the subsurface (depolarised) signal stays within 10 %."""
-    # one LED array close to the camera so its specular highlight lies in the field of view
-    leds = ring_leds(count=4, radius_mm=6.0, height_mm=100.0, polarizer_deg=0.0)
+def _polariser_transmittances() -> tuple[float, float]:
+    """(T1, T2) of the rig's sheet polarisers, read from the sensor file (not from the renderer)."""
+    data = yaml.safe_load((Path(render.sensors.__file__).parent / "firefly_mv_stereo.yaml").read_text())
+    pol = data["sensor"]["polarizer"]
+    return float(pol["t1"]), float(pol["t2"])
+
+
+@pytest.fixture(scope="module")
+def polariser_images():
+    """The strip lit by 4 LEDs near the camera axis (so the glare highlight is in view), same seed:
+    no polarisers at all, an LED polariser at 0° only, and LED 0° with the camera at 0°, 45°, 90°."""
     images = {}
-    for cam_deg in (0.0, 90.0):
-        scene = strip_scene(leds=[dict(led) for led in leds], camera_polarizer_deg=cam_deg)
-        images[cam_deg] = _render(scene, 940.0, spp=64)
-    glare_par, glare_cross = images[0.0].glare.mean(), images[90.0].glare.mean()
-    diffuse_par, diffuse_cross = images[0.0].subsurface.mean(), images[90.0].subsurface.mean()
-    assert glare_par > 0.05 * diffuse_par, "the highlight must be visible for the test to mean something"
-    assert glare_par / glare_cross >= 100, (glare_par, glare_cross)
-    assert abs(diffuse_cross / diffuse_par - 1) < 0.10, (diffuse_par, diffuse_cross)
+    for key, led_deg, cam_deg in (("none", None, None), ("led", 0.0, None), (0, 0.0, 0.0), (45, 0.0, 45.0),
+                                  (90, 0.0, 90.0)):
+        leds = ring_leds(count=4, radius_mm=6.0, height_mm=100.0, polarizer_deg=led_deg)
+        images[key] = _render(strip_scene(leds=leds, camera_polarizer_deg=cam_deg), 940.0, spp=16)
+    return images
 
 
-def test_radiance_scales_with_led_power_and_inverse_square():
-    """Absolute radiometry: doubling every diode's intensity doubles the radiance; moving the LED
-    ring (and its aim) twice as far dims a diffuse patch by ≈ 4× (the LEDs are far compared with
-    the lit area, so the falloff is close to inverse-square)."""
-    base = strip_scene()
-    bright = base.with_overrides(led_power_mW_sr=20.0)
-    a = _render(base, 940.0, spp=32, seed=5).radiance.mean()
-    b = _render(bright, 940.0, spp=32, seed=5).radiance.mean()
-    assert b / a == pytest.approx(2.0, rel=1e-4)  # same seed, linear in intensity
-    near = strip_scene(leds=ring_leds(radius_mm=100.0, height_mm=150.0))
-    far = strip_scene(leds=ring_leds(radius_mm=200.0, height_mm=300.0))
-    r_near = _render(near, 940.0, spp=32).radiance
-    r_far = _render(far, 940.0, spp=32).radiance
-    ratio = r_near.mean() / r_far.mean()
-    assert 3.7 < ratio < 4.1, ratio
+def test_depolarised_subsurface_light_passes_each_polariser_with_the_mean_transmittance(polariser_images):
+    """Subsurface light is unpolarised after its first scattering, so each polariser it crosses
+    passes (T1 + T2)/2 of it, whatever the camera polariser's angle: per pixel, the image behind
+    an LED polariser and a camera polariser at 0°, 45° or 90° is ((T1 + T2)/2)² of the image
+    without polarisers (same seed, so to float32 rounding), and (T1 + T2)/2 behind the LED
+    polariser alone. T1, T2 from the sensor file.
+
+    Guards against (issue 16): `t_unpol = POLARIZER_T1` in `SkinSurface.__init__` (depolarised light
+    treated as if aligned with the polariser), which the old "crossed within 10 % of parallel"
+    check passed because the factor is the same at every camera angle."""
+    t1, t2 = _polariser_transmittances()
+    t_unpol = (t1 + t2) / 2
+    plain = polariser_images["none"].subsurface
+    np.testing.assert_allclose(polariser_images["led"].subsurface, t_unpol * plain, rtol=1e-5)
+    for angle in (0, 45, 90):
+        np.testing.assert_allclose(polariser_images[angle].subsurface, t_unpol ** 2 * plain, rtol=1e-5,
+                                   err_msg=f"camera polariser at {angle} deg")
+
+
+def test_glare_follows_malus_law_through_the_led_and_camera_polarisers(polariser_images):
+    """Near-normal specular reflection keeps a linear polarisation (r_s ≈ r_p), so light through
+    an LED polariser (Stokes I·((T1+T2)/2, (T1−T2)/2, 0, 0)) and a camera polariser at angle θ
+    gives glare/glare_unpolarised = [(T1+T2)² + (T1−T2)² cos 2θ]/4: (T1² + T2²)/2 parallel, ((T1+T2)/2)²
+    at 45°, T1·T2 crossed; (T1+T2)/2 behind the LED polariser alone (Malus, in Stokes form).
+    Tolerances: 1 % for the tilt of the highlight's half vectors (≤ 6° here: second order) where the
+    prediction is not small; crossed, the tilted microfacets rotate the plane by ~1-2° and leak
+    t_d² sin² 2ε, so crossed lies between T1·T2 and 4·T1·T2 (measured 2.8·T1·T2)."""
+    t1, t2 = _polariser_transmittances()
+    glare = {key: image.glare.mean() for key, image in polariser_images.items()}
+    assert glare["none"] > 0.05 * polariser_images["none"].subsurface.mean(), "the highlight must be in view"
+    ratio = {key: value / glare["none"] for key, value in glare.items()}
+    assert ratio["led"] == pytest.approx((t1 + t2) / 2, rel=1e-3)
+    assert ratio[0] == pytest.approx((t1 ** 2 + t2 ** 2) / 2, rel=0.01)
+    assert ratio[45] == pytest.approx(((t1 + t2) / 2) ** 2, rel=0.01)
+    assert 0.99 * t1 * t2 < ratio[90] < 4 * t1 * t2, ratio[90]
 
 
 def test_image_is_independent_of_where_the_patch_sits():
