@@ -1,0 +1,165 @@
+"""Vein contrast of veinbench images against an independent Monte Carlo (project issue 11).
+
+Scenes (`benchmark.independent_mc.uniform_scene`): a flat forearm-like patch (Fitzpatrick II,
+BMI 30, 0.9 mm dermis) with one straight vein along y, lit by one distant diode straight above
+(near-uniform, normal incidence) and seen along the normal. Per case (vein radius and axis depth,
+band): the axis contrast C = 1 − I(|x − x_v| < 0.5 mm)/I_far of the subsurface radiance (glare
+excluded), from
+
+* the independent NumPy code (`benchmark.independent_mc`, shares no code with `render/`), with
+  veinbench's `fast` interface model re-implemented from its documented BTDF, and with a smooth
+  Fresnel surface under collimated light (the physical truth);
+* the veinbench renderer (`render.image.CameraRenderer`), `fast` and `exact` (GGX α 0.3) interfaces.
+
+Both codes solve the transport with the similarity relation (veinbench's default for images).
+Agreement: |C_veinbench,fast − C_independent,fast| ≤ max(3σ, 0.1 C_independent,fast), σ the two
+standard errors combined. Standard errors: the spread of independent batches (independent code) and
+of renders with different seeds (veinbench).
+
+Run: `python -m benchmark.vein_contrast_validation [--packets 1000000] [--spp 2048] [--exact-spp 2048]`;
+writes results/vein_contrast_validation.{md,json}.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from benchmark.independent_mc.reference import reference_contrast
+from benchmark.independent_mc.uniform_scene import uniform_light_scene
+from render.image import CameraRenderer
+from render.io import write_json, write_text
+from render.provenance import code_version
+
+RESULTS = Path(__file__).resolve().parent.parent / "results"
+#: (band nm, vein axis depth mm, vein radius mm): top of the vein at 1.0, 1.5 and 3.0 mm.
+CASES = ((940.0, 2.0, 1.0), (940.0, 3.0, 1.5), (940.0, 4.0, 1.0),
+         (1300.0, 2.0, 1.0), (1300.0, 3.0, 1.5), (1300.0, 4.0, 1.0))
+RELATIVE_TOLERANCE = 0.10
+SUMMARY = ("Flat forearm-like patch (Fitzpatrick II, BMI 30, 0.9 mm dermis), one straight vein along y, one distant "
+           "diode straight above (near-uniform light at normal incidence), cameras on the normal; the axis contrast "
+           "of the subsurface radiance (glare excluded). Independent code: `benchmark.independent_mc` (NumPy, no "
+           "`render/` code), in veinbench's `fast` interface model and with a smooth Fresnel surface under collimated "
+           "light (the physical truth); veinbench: `fast` and `exact` (GGX α 0.3) interfaces. Both codes use the "
+           "similarity relation (g → 0, μs → μs(1 − g)). Agreement: |difference| ≤ max(3σ, 10 % of the independent "
+           "contrast).")
+
+
+def veinbench_contrast(scene, band_nm: float, spp: int, repeats: int, seed: int) -> dict:
+    """Axis contrast (± standard error over `repeats` renders with seeds seed, seed + 1, ...) of the
+    subsurface radiance in the scene's `axis` and `far` cameras."""
+    means = {}
+    seconds = 0.0
+    for camera in scene.cameras:
+        renderer = CameraRenderer(scene, camera)
+        values = []
+        for k in range(repeats):
+            image = renderer.render_band(band_nm, spp=spp, seed=seed + k)
+            values.append(float(image.subsurface.mean()))
+            seconds += image.stats["seconds"]
+        means[camera.name] = np.array(values)
+    axis, far = means["axis"], means["far"]
+    ratio = axis.mean() / far.mean()
+    se = ratio * math.hypot(axis.std(ddof=1) / math.sqrt(repeats) / axis.mean(),
+                            far.std(ddof=1) / math.sqrt(repeats) / far.mean())
+    return {"contrast": 1 - ratio, "se": se, "spp": spp, "repeats": repeats, "seeds": [seed, seed + repeats - 1],
+            "seconds": seconds}
+
+
+def agreement(a: float, a_se: float, b: float, b_se: float) -> dict:
+    """Difference a − b, its standard error, and whether it lies within max(3σ, 10 % of b)."""
+    diff, se = a - b, math.hypot(a_se, b_se)
+    tol = max(3 * se, RELATIVE_TOLERANCE * abs(b))
+    return {"difference": diff, "difference_se": se, "tolerance": tol, "agrees": abs(diff) <= tol}
+
+
+def run_case(band: float, depth: float, radius: float, args, seed: int, advance) -> dict:
+    row = {"band_nm": band, "centre_depth_mm": depth, "radius_mm": radius, "top_depth_mm": depth - radius}
+    for model in ("fast", "smooth"):
+        scene = uniform_light_scene(depth, radius, band)
+        res = reference_contrast(scene, band, model, args.packets, seed=seed + (0 if model == "fast" else 1),
+                                 progress=advance)
+        row[f"independent_{model}"] = {"contrast": float(res.contrast[0]), "se": float(res.contrast_se[0]),
+                                       "packets": res.packets, "seed": seed + (0 if model == "fast" else 1),
+                                       "seconds": res.seconds, "interactions": res.interactions}
+    for interface, spp in (("fast", args.spp), ("exact", args.exact_spp)):
+        scene = uniform_light_scene(depth, radius, band, interface=interface)
+        row[f"veinbench_{interface}"] = veinbench_contrast(scene, band, spp, args.repeats, seed=seed + 10)
+        advance(args.repeats)
+    ind_f, ind_s = row["independent_fast"], row["independent_smooth"]
+    vb_f, vb_e = row["veinbench_fast"], row["veinbench_exact"]
+    row["fast_vs_independent_fast"] = agreement(vb_f["contrast"], vb_f["se"], ind_f["contrast"], ind_f["se"])
+    row["exact_vs_independent_smooth"] = agreement(vb_e["contrast"], vb_e["se"], ind_s["contrast"], ind_s["se"])
+    row["entry_model_difference"] = {  # independent smooth − independent fast: what the fast model misses
+        "difference": ind_s["contrast"] - ind_f["contrast"], "se": math.hypot(ind_s["se"], ind_f["se"]),
+        "relative": ind_s["contrast"] / ind_f["contrast"] - 1}
+    return row
+
+
+def _pct(v: float, se: float) -> str:
+    return f"{100 * v:.1f} ± {100 * se:.1f}"
+
+
+def report(rows: list[dict], args, seconds: float) -> str:
+    lines = ["# Vein contrast: veinbench images vs an independent Monte Carlo", "",
+             SUMMARY, "",
+             f"Command: `python -m benchmark.vein_contrast_validation --packets {args.packets} --spp {args.spp} "
+             f"--exact-spp {args.exact_spp} --repeats {args.repeats} --seed {args.seed}`; code `{code_version()}`; "
+             f"{seconds / 60:.0f} min, load average {os.getloadavg()[0]:.1f}.", "",
+             "Axis contrast C = 1 − I_axis/I_far in %, ± one standard error:", "",
+             "| band nm | vein top / axis / radius mm | independent fast | independent smooth (truth) | veinbench fast | "
+             "veinbench exact (GGX α 0.3) | fast: vb − ind (tol) | exact − smooth (tol) | smooth − fast |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        f, e, d = r["fast_vs_independent_fast"], r["exact_vs_independent_smooth"], r["entry_model_difference"]
+        mark = lambda a: "✓" if a["agrees"] else "✗"  # noqa: E731
+        lines.append(
+            f"| {r['band_nm']:g} | {r['top_depth_mm']:g} / {r['centre_depth_mm']:g} / {r['radius_mm']:g} | "
+            f"{_pct(r['independent_fast']['contrast'], r['independent_fast']['se'])} | "
+            f"{_pct(r['independent_smooth']['contrast'], r['independent_smooth']['se'])} | "
+            f"{_pct(r['veinbench_fast']['contrast'], r['veinbench_fast']['se'])} | "
+            f"{_pct(r['veinbench_exact']['contrast'], r['veinbench_exact']['se'])} | "
+            f"{100 * f['difference']:+.1f} ({100 * f['tolerance']:.1f}) {mark(f)} | "
+            f"{100 * e['difference']:+.1f} ({100 * e['tolerance']:.1f}) {mark(e)} | "
+            f"{100 * d['difference']:+.1f} ± {100 * d['se']:.1f} ({100 * d['relative']:+.0f} %) |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--packets", type=int, default=1_000_000, help="independent packets per case and model")
+    parser.add_argument("--spp", type=int, default=2048, help="veinbench fast samples per pixel per render")
+    parser.add_argument("--exact-spp", type=int, default=2048, help="veinbench exact samples per pixel per render")
+    parser.add_argument("--repeats", type=int, default=6, help="veinbench renders (seeds) per camera")
+    parser.add_argument("--seed", type=int, default=2026)
+    parser.add_argument("--cases", type=int, nargs="*", help="indices into CASES (default: all)")
+    args = parser.parse_args(argv)
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    chosen = [CASES[i] for i in (args.cases if args.cases else range(len(CASES)))]
+    start = time.perf_counter()
+    rows = []
+    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+                  TimeElapsedColumn()) as bar:
+        task = bar.add_task("vein contrast", total=len(chosen) * (2 * 10 + 2 * args.repeats))
+        for k, (band, depth, radius) in enumerate(chosen):
+            bar.update(task, description=f"{band:g} nm, axis {depth:g} mm")
+            rows.append(run_case(band, depth, radius, args, args.seed + 100 * k,
+                                 lambda n=1: bar.advance(task, n)))
+    seconds = time.perf_counter() - start
+    text = report(rows, args, seconds)
+    RESULTS.mkdir(exist_ok=True)
+    write_text(RESULTS / "vein_contrast_validation.md", text)
+    write_json(RESULTS / "vein_contrast_validation.json", {
+        "command": "python -m benchmark.vein_contrast_validation", "arguments": vars(args),
+        "code_version": code_version(), "seconds": seconds, "cases": rows})
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
