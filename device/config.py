@@ -12,21 +12,34 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import yaml
-from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, ValidationError, model_validator
 
-from scenes.fields import interval
+from scenes.errors import describe
+from scenes.fields import POSITION_LIMIT_MM, check_position, interval
 
+from .faults import ARM_OFFSET_LIMIT_MM
 from .hal import AXES
 
 __all__ = [
     "AxisSettings", "DeviceConfig", "LedSettings", "PolarizerSettings", "PRESET_DIR", "ProcedureSettings",
-    "RobotSettings", "StereoSettings", "TofSettings", "WatchdogSettings", "available_presets", "load_config",
+    "RobotSettings", "StereoSettings", "TofSettings", "WatchdogSettings", "available_presets", "config_from_data",
+    "load_config",
 ]
 
 PRESET_DIR = Path(__file__).parent / "presets"
 
 _Pos = Annotated[float, interval(0, 1e9, lo_open=True)]
 _Seconds = Annotated[float, interval(0, 3600, "s", lo_open=True)]
+#: A length, mm (within the scenes' 10 m position limit).
+_Length = Annotated[float, interval(0, POSITION_LIMIT_MM, "mm", lo_open=True)]
+#: An axis speed (mm/s or deg/s) or step (mm or deg).
+_AxisRate = Annotated[float, interval(0, POSITION_LIMIT_MM, "mm or deg (/s)", lo_open=True)]
+#: An axis position, mm or deg (within ±10 m / ±10000 deg).
+_AxisValue = Annotated[float, interval(-POSITION_LIMIT_MM, POSITION_LIMIT_MM, "mm or deg")]
+_RoiOffset = Annotated[int, interval(0, 10000, "px")]
+_RoiSize = Annotated[int, interval(1, 10000, "px")]
+#: A displacement of the arm (device frame, mm), as an `arm_move` fault may give.
+_ArmOffset = tuple[*(Annotated[float, interval(-ARM_OFFSET_LIMIT_MM, ARM_OFFSET_LIMIT_MM, "mm")],) * 3]
 
 
 class _Model(BaseModel):
@@ -39,7 +52,7 @@ class StereoSettings(_Model):
     backend: str = "mock"
     pair: str = "stereo"
     #: Sensor window (x0, y0, width, height) px read out by both cameras (None: full sensor).
-    roi_px: tuple[int, int, int, int] | None = None
+    roi_px: tuple[_RoiOffset, _RoiOffset, _RoiSize, _RoiSize] | None = None
     spp: Annotated[int, interval(2, 1 << 20)] = 384
     render_seed: Annotated[int, interval(0, 2**31 - 1)] = 0
     exposure_s: Annotated[float, interval(0, 10, "s", lo_open=True)] | None = None
@@ -103,11 +116,11 @@ class PolarizerSettings(_Model):
 class AxisSettings(_Model):
     """One robot axis (mm or deg): travel, home switch, speed, step (quantisation) and backlash."""
 
-    lower: float
-    upper: float
-    home: float
-    max_velocity: _Pos
-    step: _Pos
+    lower: _AxisValue
+    upper: _AxisValue
+    home: _AxisValue
+    max_velocity: _AxisRate
+    step: _AxisRate
     backlash: Annotated[float, interval(0, 10)] = 0.0
 
     @model_validator(mode="after")
@@ -125,11 +138,11 @@ class RobotSettings(_Model):
     backend: str = "mock"
     axes: dict[str, AxisSettings]
     #: Device-frame position of the needle's pivot (elevation/azimuth centre) at x = y = 0.
-    pivot_mm: tuple[float, float, float]
+    pivot_mm: Annotated[tuple[float, float, float], AfterValidator(check_position)]
     #: Distance from the pivot to the needle tip with the insertion axis at 0.
-    reach_mm: _Pos = 30.0
-    needle_length_mm: _Pos = 25.0
-    needle_diameter_mm: _Pos = 0.82
+    reach_mm: _Length = 30.0
+    needle_length_mm: _Length = 25.0
+    needle_diameter_mm: _Length = 0.82
     #: ASSUMPTION: depolarising (diffuse) albedo of the steel needle at 940 nm.
     needle_diffuse_albedo: Annotated[float, interval(0, 1)] = 0.08
     #: Longest simulated time step of a move (s): interlocks and faults are checked this often.
@@ -184,10 +197,10 @@ class ProcedureSettings(_Model):
     #: Image processing time per cycle (paper Fig. 5d: tens of ms), simulated s.
     processing_s: Annotated[float, interval(0, 10, "s")] = 0.03
     #: Open-loop vs vision needle pose agreement (paper: 0.2 mm) and the flag limit (paper: 1 s).
-    pose_tolerance_mm: _Pos = 0.2
+    pose_tolerance_mm: _Length = 0.2
     flag_limit_s: _Seconds = 1.0
     #: Largest arm displacement seen in the images before the procedure stops (ASSUMPTION), mm.
-    arm_motion_limit_mm: _Pos = 0.5
+    arm_motion_limit_mm: _Length = 0.5
     #: Largest fraction of saturated pixels in a usable frame (ASSUMPTION).
     saturation_limit: Annotated[float, interval(0, 1)] = 0.01
     #: Target for auto-exposure: this percentile of the ROI at this fraction of full scale.
@@ -200,6 +213,20 @@ class ProcedureSettings(_Model):
     time_limit_s: _Seconds = 60.0
     #: Pixels kept clear of the ROI border by the chosen site and by the needle at the standoff.
     border_px: Annotated[int, interval(0, 1000)] = 12
+
+    @model_validator(mode="after")
+    def _known_detector(self) -> ProcedureSettings:
+        from detectors.registry import method, validate_params
+
+        try:
+            spec = method(self.detector)
+        except ValueError as err:
+            raise ValueError(f"detector: {err}") from None
+        try:
+            validate_params(spec, dict(self.detector_params))
+        except ValueError as err:
+            raise ValueError(f"detector_params: {err}") from None
+        return self
 
 
 class DeviceConfig(_Model):
@@ -220,7 +247,7 @@ class DeviceConfig(_Model):
     tof: TofSettings | None = None
     procedure: ProcedureSettings = ProcedureSettings()
     #: Arm displacements (device frame, mm) that random fault campaigns use (renders are cached for them).
-    campaign_arm_offsets_mm: list[tuple[float, float, float]] = []
+    campaign_arm_offsets_mm: list[_ArmOffset] = []
     #: Folder the config was read from (resolves relative paths); not part of the file.
     base_dir: str = "."
 
@@ -244,10 +271,6 @@ def available_presets() -> list[str]:
     return sorted(p.stem for p in PRESET_DIR.glob("*.yaml"))
 
 
-def _describe(err: ValidationError) -> str:
-    return "; ".join(f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']}" for e in err.errors())
-
-
 def load_config(name_or_path: str | Path, overrides: dict[str, Any] | None = None) -> DeviceConfig:
     """A device preset by name or a YAML file, with optional top-level section overrides
     (e.g. `{"stereo": {"backend": "replay", "dataset": "rec"}}` merges into the `stereo` section)."""
@@ -260,8 +283,15 @@ def load_config(name_or_path: str | Path, overrides: dict[str, Any] | None = Non
         raise ValueError(f"device config {path.name}: must hold a mapping")
     for key, value in (overrides or {}).items():
         data[key] = {**(data.get(key) or {}), **value} if isinstance(value, dict) else value
-    data["base_dir"] = str(path.resolve().parent)
+    return config_from_data(data, path.resolve().parent, label=path.name)
+
+
+def config_from_data(data: Any, base_dir: str | Path, label: str = "<data>") -> DeviceConfig:
+    """A validated DeviceConfig from plain data (parsed YAML); relative paths resolve against
+    `base_dir`. Raises ValueError `device config <label>: field.path: problem`."""
+    if not isinstance(data, dict):
+        raise ValueError(f"device config {label}: must hold a mapping, got {type(data).__name__}")
     try:
-        return DeviceConfig.model_validate(data)
+        return DeviceConfig.model_validate({**data, "base_dir": str(base_dir)})
     except ValidationError as err:
-        raise ValueError(f"device config {path.name}: {_describe(err)}") from None
+        raise ValueError(f"device config {label}: {describe(err, DeviceConfig)}") from None

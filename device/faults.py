@@ -24,7 +24,9 @@ from typing import Annotated, Any, Literal, Sequence, Union
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
+
+from scenes.errors import describe
 
 from .hal import AXES, AXIS_UNITS
 
@@ -34,10 +36,19 @@ __all__ = [
 
 _Time = Annotated[float, Field(ge=0.0, le=3600.0, description="simulated time (s) at which the fault strikes")]
 _Duration = Annotated[float, Field(gt=0.0, le=3600.0)]
+#: Largest arm displacement a fault may give, mm per axis (the arm stays in the device's view).
+ARM_OFFSET_LIMIT_MM = 500.0
+
+
+def _within_limit(offset: tuple[float, float, float]) -> tuple[float, float, float]:
+    if not all(abs(v) <= ARM_OFFSET_LIMIT_MM for v in offset):
+        raise ValueError(f"each component must be in [-{ARM_OFFSET_LIMIT_MM:g}, {ARM_OFFSET_LIMIT_MM:g}] mm, "
+                         f"got {list(offset)}")
+    return offset
 
 
 class _Fault(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
     at_s: _Time
 
@@ -82,7 +93,7 @@ class LedOverTemperature(_Fault):
 class ArmMove(_Fault):
     kind: Literal["arm_move"]
     device: str = "patient"
-    offset_mm: tuple[float, float, float]
+    offset_mm: Annotated[tuple[float, float, float], AfterValidator(_within_limit)]
 
 
 Fault = Annotated[
@@ -104,8 +115,8 @@ def faults_from_data(items: Any) -> list[Any]:
     try:
         return sorted(_ADAPTER.validate_python(items), key=lambda f: f.at_s)
     except ValidationError as err:
-        problems = "; ".join(f"faults[{'.'.join(str(p) for p in e['loc'])}]: {e['msg']}" for e in err.errors())
-        raise ValueError(f"{problems} (kinds: {', '.join(FAULT_KINDS)})") from None
+        problems = describe(err, list[Fault])  # "[2].duration_s: ..."; every entry's path starts with [i]
+        raise ValueError(f"faults{problems.replace('; [', '; faults[')} (kinds: {', '.join(FAULT_KINDS)})") from None
 
 
 def load_faults(path: str | Path) -> list[Any]:

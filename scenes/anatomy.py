@@ -8,10 +8,10 @@ from __future__ import annotations
 from typing import Annotated, Literal, Union
 
 from materials.demographics import BMI_RANGE, fitzpatrick_type
-from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, SerializerFunctionWrapHandler, field_validator,
-                      model_serializer, model_validator)
+from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, SerializerFunctionWrapHandler,
+                      field_validator, model_serializer, model_validator)
 
-from .fields import Name, Vec2, Vec3, interval
+from .fields import Name, SurfacePoint, Vec2, check_finite, interval
 from .layer_defaults import Region
 from .texture import SkinTexture
 
@@ -91,6 +91,8 @@ class ForearmSite(_SiteModel):
 Site = Annotated[Union[PlanarSite, ForearmSite], Field(discriminator="kind")]
 
 _Thickness = Annotated[float, interval(0, 100, "mm", lo_open=True)]
+#: A `materials.Tissue` override: finite here, its range checked by `materials`.
+_TissueValue = Annotated[float, AfterValidator(check_finite)]
 
 
 class LayerSpec(_Model):
@@ -101,13 +103,13 @@ class LayerSpec(_Model):
     """
 
     thickness_mm: _Thickness | None = None
-    tissue: dict[str, float] = {}
+    tissue: dict[str, _TissueValue] = {}
 
 
 class MuscleSpec(_Model):
     """The deepest layer (no thickness): only tissue overrides."""
 
-    tissue: dict[str, float] = {}
+    tissue: dict[str, _TissueValue] = {}
 
 
 class Layers(_Model):
@@ -136,29 +138,28 @@ class Vein(_Model):
     """A vein: a tube of venous blood around a centreline.
 
     `points` are control points (x_mm, y_mm, depth_mm): (x, y) pick the skin-surface point above
-    the centre (world x, y), depth is the centre's distance below that surface point along the
-    surface normal. With `spline` the points are joined by a smooth curve, else by straight lines;
+    the centre (world x, y, within ±10 m of the origin and, once placed, inside the site), depth is
+    the centre's distance below that surface point along the surface normal, in (0, 100] mm. With
+    `spline` the points are joined by a smooth curve, else by straight lines;
     both are sampled every `step_mm` where the site is curved or the line is a spline.
     """
 
     name: Name
-    points: Annotated[list[Vec3], Field(min_length=2)]
+    points: Annotated[list[SurfacePoint], Field(min_length=2)]
     radius_mm: Annotated[float, interval(0, 10, "mm", lo_open=True)]
     #: Oxygen saturation of the blood, 0..1.
     saturation: Annotated[float, interval(0, 1)] = VENOUS_SATURATION
     spline: bool = False
     #: Longest sample spacing along the centreline: each sample is one capsule for the renderer.
-    #: 2 mm keeps a chord within 2^2 / (8 R) = 0.014 mm of a 35 mm-radius arc.
-    step_mm: Annotated[float, interval(0, 50, "mm", lo_open=True)] = 2.0
+    #: 2 mm keeps a chord within 2^2 / (8 R) = 0.014 mm of a 35 mm-radius arc; from 0.05 mm (the
+    #: renderer simplifies centrelines to 0.01 mm), at most `MAX_CENTRELINE_SAMPLES` samples a vein.
+    step_mm: Annotated[float, interval(0.05, 50, "mm")] = 2.0
     #: Names of veins this one may touch or overlap (a junction, e.g. the median cubital vein).
     junction_with: list[Name] = []
 
     @field_validator("points")
     @classmethod
-    def _positive_depths(cls, points: list[tuple[float, float, float]]) -> list:
-        for i, (_, _, depth) in enumerate(points):
-            if not 0 < depth <= 100:
-                raise ValueError(f"point {i}: depth_mm must be in (0, 100] mm, got {depth:g}")
+    def _distinct_neighbours(cls, points: list[tuple[float, float, float]]) -> list:
         for i in range(1, len(points)):
             if points[i] == points[i - 1]:
                 raise ValueError(f"points {i - 1} and {i} are the same point {list(points[i])}")

@@ -52,7 +52,7 @@ def _tagged_member(annotation: Any, tag: Any) -> Any:
     return None
 
 
-def _walk(model: type[BaseModel], loc: tuple[Any, ...]) -> tuple[str, type[BaseModel] | None]:
+def _walk(model: Any, loc: tuple[Any, ...]) -> tuple[str, type[BaseModel] | None]:
     """Printable path for a pydantic `loc`, and the model class that holds its last key."""
     path, current, owner = "", model, None
     for key in loc:
@@ -81,8 +81,23 @@ def _walk(model: type[BaseModel], loc: tuple[Any, ...]) -> tuple[str, type[BaseM
     return path, owner
 
 
+_BOUNDS = (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<="))
+
+
+def _allowed(owner: type[BaseModel] | None, loc: tuple[Any, ...]) -> str:
+    """The numeric bounds (`Field(gt=..., le=...)`) of the field that holds the last key of `loc`."""
+    names = [k for k in loc if isinstance(k, str)]
+    field = owner.model_fields.get(names[-1]) if owner is not None and names else None
+    if field is None:
+        return ""
+    bounds = [f"{symbol} {getattr(c, attr):g}" for c in field.metadata for attr, symbol in _BOUNDS if hasattr(c, attr)]
+    return f" (allowed: {', '.join(bounds)})" if bounds else ""
+
+
 def _message(error: dict[str, Any], owner: type[BaseModel] | None) -> str:
     kind = error["type"]
+    if kind == "finite_number":
+        return f"must be a finite number{_allowed(owner, tuple(error['loc']))}, got {error['input']!r}"
     if kind == "extra_forbidden":
         allowed = ", ".join(owner.model_fields) if owner else "none"
         return f"unknown key (allowed keys: {allowed})"
@@ -95,12 +110,16 @@ def _message(error: dict[str, Any], owner: type[BaseModel] | None) -> str:
     return f"{error['msg']}, got {error['input']!r}"
 
 
-def describe(err: ValidationError, model: type[BaseModel]) -> str:
-    """One line listing every error of `err` (raised while validating `model`) with its field path."""
+def describe(err: ValidationError, model: Any) -> str:
+    """One line listing every error of `err` (raised while validating `model`: a model class, or a
+    type such as a discriminated union or a list of models) with its field path."""
     parts = []
     for error in err.errors():
         path, owner = _walk(model, tuple(error["loc"]))
         message = _message(error, owner)
+        if error["type"].startswith("union_tag"):  # the problem is the tag field itself (e.g. `kind`)
+            tag = str(error.get("ctx", {}).get("discriminator", "")).strip("'")
+            path = f"{path}.{tag}" if path and tag else path or tag
         if not path:
             parts.append(message)
         elif _NAMED_FIELD.match(message):

@@ -17,7 +17,13 @@ from .anatomy import LAYER_NAMES, ForearmSite, PlanarSite, Vein
 from .segments import point_segment_distance, segment_segment_distance
 from .surfaces import CylinderSurface, PlanarSurface
 
-__all__ = ["VeinTube", "SceneGeometry", "build_geometry", "sample_centreline"]
+__all__ = ["VeinTube", "SceneGeometry", "build_geometry", "sample_centreline", "MAX_CENTRELINE_SAMPLES"]
+
+#: Most centreline samples (capsules + 1) one vein may have: bounds the work of the overlap check
+#: and of the renderer (a 2000 mm vein sampled every 1 mm).
+MAX_CENTRELINE_SAMPLES = 2001
+#: Segments of one vein compared with another's in one NumPy block by the overlap check.
+_OVERLAP_BLOCK = 256
 
 
 @dataclass(frozen=True, eq=False)
@@ -104,13 +110,19 @@ def sample_centreline(vein: Vein, curved_site: bool) -> np.ndarray:
 
     Splines (scipy CubicSpline over chord length, natural ends) and straight segments on a curved
     site are sampled at most `vein.step_mm` apart and keep every control point; straight segments
-    on a plane are exact with the control points alone.
+    on a plane are exact with the control points alone. More than MAX_CENTRELINE_SAMPLES samples
+    raise ValueError (naming `step_mm`).
     """
     control = np.asarray(vein.points, float)
     chord = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(control, axis=0), axis=1))])
     if not (vein.spline or curved_site):
         return control
     count = max(2, math.ceil(chord[-1] / vein.step_mm) + 1)
+    if count + len(control) > MAX_CENTRELINE_SAMPLES:
+        raise ValueError(
+            f"step_mm: a {chord[-1]:.1f} mm centreline sampled every {vein.step_mm:g} mm needs {count} samples, "
+            f"with its {len(control)} control points more than {MAX_CENTRELINE_SAMPLES}; use a larger step_mm"
+        )
     u = np.union1d(np.linspace(0.0, chord[-1], count), chord)
     if vein.spline and len(control) > 2:
         return CubicSpline(chord, control, bc_type="natural")(u)
@@ -123,11 +135,7 @@ def _boundary_name(index: int) -> str:
     return f"{LAYER_NAMES[index - 1]}/{LAYER_NAMES[index]} boundary"
 
 
-def _place_vein(
-    index: int, vein: Vein, surface: PlanarSurface | CylinderSurface, tops: np.ndarray, extent: tuple
-) -> VeinTube:
-    label = f"veins[{index}] ({vein.name!r})"
-    samples = sample_centreline(vein, surface.curved)
+def _check_inside(label: str, samples: np.ndarray, extent: tuple) -> None:
     (x_lo, x_hi), (y_lo, y_hi) = extent
     outside = (samples[:, 0] < x_lo) | (samples[:, 0] > x_hi) | (samples[:, 1] < y_lo) | (samples[:, 1] > y_hi)
     if np.any(outside):
@@ -136,6 +144,18 @@ def _place_vein(
             f"{label}: centreline point (x, y) = ({x:.2f}, {y:.2f}) mm lies outside the site extent "
             f"x in [{x_lo:g}, {x_hi:g}], y in [{y_lo:g}, {y_hi:g}] mm"
         )
+
+
+def _place_vein(
+    index: int, vein: Vein, surface: PlanarSurface | CylinderSurface, tops: np.ndarray, extent: tuple
+) -> VeinTube:
+    label = f"veins[{index}] ({vein.name!r})"
+    _check_inside(label, np.asarray(vein.points, float), extent)  # control points first: sampling a far one is slow
+    try:
+        samples = sample_centreline(vein, surface.curved)
+    except ValueError as err:
+        raise ValueError(f"veins[{index}].{err}") from None
+    _check_inside(label, samples, extent)
     if isinstance(surface, CylinderSurface) and np.any(samples[:, 2] + vein.radius_mm >= surface.radius_mm):
         raise ValueError(f"{label}: depth_mm + radius_mm must stay below site.radius_mm = {surface.radius_mm:g} mm")
     world = surface.to_world(samples[:, 0], samples[:, 1], samples[:, 2])
@@ -166,7 +186,9 @@ def _check_overlaps(veins: list[Vein], tubes: list[VeinTube]) -> None:
             a, b = tubes[i].points_mm, tubes[j].points_mm
             if np.any(a.min(0) - b.max(0) > limit) or np.any(b.min(0) - a.max(0) > limit):
                 continue  # bounding boxes farther apart than the radii: no overlap possible
-            gap = float(segment_segment_distance(*tubes[i].segments, *tubes[j].segments).min())
+            (p0, p1), (q0, q1) = tubes[i].segments, tubes[j].segments
+            rows = [slice(k, k + _OVERLAP_BLOCK) for k in range(0, len(p0), _OVERLAP_BLOCK)]
+            gap = min(float(segment_segment_distance(p0[r], p1[r], q0, q1).min()) for r in rows)
             if gap <= limit:
                 raise ValueError(
                     f"veins[{i}] ({names[i]!r}) and veins[{j}] ({names[j]!r}) overlap: their axes come "

@@ -10,9 +10,10 @@ import math
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from .fields import Name, Vec3, interval
+from .errors import describe
+from .fields import Direction, Name, Position, interval
 
 __all__ = ["LinearLayout", "LedArray", "BandpassFilter", "CameraOptics", "Camera", "StereoPair", "look_at_rotation"]
 
@@ -31,8 +32,8 @@ def _unit(vector: np.ndarray) -> np.ndarray:
 class LinearLayout(_Model):
     """`count` diodes evenly spaced from `start_mm` to `end_mm` (inclusive)."""
 
-    start_mm: Vec3
-    end_mm: Vec3
+    start_mm: Position
+    end_mm: Position
     count: Annotated[int, interval(1, 10000)]
 
     @model_validator(mode="after")
@@ -51,17 +52,18 @@ class LedArray(_Model):
     """
 
     name: Name
-    positions_mm: Annotated[list[Vec3], Field(min_length=1)] | None = None
+    positions_mm: Annotated[list[Position], Field(min_length=1)] | None = None
     line: LinearLayout | None = None
-    aim_point_mm: Vec3 | None = None
-    direction: Vec3 | None = None
+    aim_point_mm: Position | None = None
+    direction: Direction | None = None
     #: Peak emission wavelength (nm) and spectral full width at half maximum (nm).
     peak_nm: _Wavelength
     fwhm_nm: Annotated[float, interval(0, 300, "nm", lo_open=True)]
     #: On-axis radiant intensity of one diode, mW/sr.
     radiant_intensity_mW_sr: Annotated[float, interval(0, 1e5, "mW/sr", lo_open=True)]
-    #: Angle off axis at which the intensity falls to half, degrees.
-    half_angle_deg: Annotated[float, interval(0, 90, "deg", lo_open=True, hi_open=True)]
+    #: Angle off axis at which the intensity falls to half, degrees (from 0.5: narrower is a laser,
+    #: and cos^m with m = ln 0.5 / ln cos(half angle) loses all precision near 0).
+    half_angle_deg: Annotated[float, interval(0.5, 90, "deg", hi_open=True)]
     #: Full diffusion angle of a diffuser in front of the diodes, degrees (None: no diffuser).
     diffuser_deg: Annotated[float, interval(0, 180, "deg", lo_open=True)] | None = None
     polarizer_deg: _Angle180 | None = None
@@ -72,8 +74,6 @@ class LedArray(_Model):
             raise ValueError("positions_mm: give exactly one of positions_mm and line")
         if (self.aim_point_mm is None) == (self.direction is None):
             raise ValueError("aim_point_mm: give exactly one of aim_point_mm and direction")
-        if self.direction is not None and not any(self.direction):
-            raise ValueError("direction: must be a non-zero vector, got [0, 0, 0]")
         if self.aim_point_mm is not None:
             offsets = np.linalg.norm(self.diode_positions_mm() - self.aim_point_mm, axis=1)
             if np.any(offsets == 0):
@@ -123,8 +123,10 @@ class CameraOptics(_Model):
     kind: Literal["swir", "nir", "tof"]
     width_px: Annotated[int, interval(1, 10000, "px")]
     height_px: Annotated[int, interval(1, 10000, "px")]
-    fx: Annotated[float, interval(0, 1e6, "px", lo_open=True)]
-    fy: Annotated[float, interval(0, 1e6, "px", lo_open=True)]
+    #: Focal lengths, px (from 1 px: a shorter one sees more than a hemisphere on a few pixels).
+    fx: Annotated[float, interval(1, 1e6, "px")]
+    fy: Annotated[float, interval(1, 1e6, "px")]
+    #: Principal point, px (pixel centres at integers): in [0, width_px - 1] and [0, height_px - 1].
     cx: float
     cy: float
     #: OpenCV distortion coefficients (k1, k2, p1, p2, k3).
@@ -141,10 +143,12 @@ class CameraOptics(_Model):
 
     @model_validator(mode="after")
     def _principal_point_on_sensor(self) -> CameraOptics:
-        if not 0 <= self.cx <= self.width_px:
-            raise ValueError(f"cx: must be in [0, {self.width_px}] px (width_px), got {self.cx:g}")
-        if not 0 <= self.cy <= self.height_px:
-            raise ValueError(f"cy: must be in [0, {self.height_px}] px (height_px), got {self.cy:g}")
+        # pixel centres at integer coordinates: the principal point lies between the first and last
+        # pixel centre, as the renderer's camera model (render.sensors.CameraModel) requires
+        if not 0 <= self.cx <= self.width_px - 1:
+            raise ValueError(f"cx: must be in [0, {self.width_px - 1}] px (width_px - 1), got {self.cx:g}")
+        if not 0 <= self.cy <= self.height_px - 1:
+            raise ValueError(f"cy: must be in [0, {self.height_px - 1}] px (height_px - 1), got {self.cy:g}")
         return self
 
     def intrinsic_matrix(self) -> np.ndarray:
@@ -168,10 +172,10 @@ class Camera(CameraOptics):
     """A posed camera: optics plus position, look-at point and up vector (world mm)."""
 
     name: Name
-    position_mm: Vec3
-    look_at_mm: Vec3
+    position_mm: Position
+    look_at_mm: Position
     #: World direction that appears upwards in the image (minus the camera y axis).
-    up: Vec3 = (0.0, 1.0, 0.0)
+    up: Direction = (0.0, 1.0, 0.0)
 
     @model_validator(mode="after")
     def _valid_pose(self) -> Camera:
@@ -194,9 +198,9 @@ class StereoPair(_Model):
     name: Name
     baseline_mm: Annotated[float, interval(0, 2000, "mm", lo_open=True)]
     convergence_deg: Annotated[float, interval(0, 90, "deg", hi_open=True)] = 0.0
-    center_mm: Vec3
-    look_at_mm: Vec3
-    up: Vec3 = (0.0, 1.0, 0.0)
+    center_mm: Position
+    look_at_mm: Position
+    up: Direction = (0.0, 1.0, 0.0)
     camera: CameraOptics
 
     @model_validator(mode="after")
@@ -204,6 +208,10 @@ class StereoPair(_Model):
         if self.camera.kind != "nir":
             raise ValueError(f"camera.kind: a stereo pair holds NIR cameras ('nir'), got {self.camera.kind!r}")
         _check_pose(self.center_mm, self.look_at_mm, self.up, "look_at_mm")
+        try:
+            self.cameras()
+        except ValidationError as err:  # e.g. a camera pushed beyond 10 m by the baseline
+            raise ValueError(f"center_mm: the pair's cameras are not valid cameras: {describe(err, Camera)}") from None
         return self
 
     def cameras(self) -> tuple[Camera, Camera]:

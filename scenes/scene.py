@@ -88,6 +88,11 @@ class Scene(BaseModel):
         _unique("veins", [v.name for v in self.veins])
         _unique("leds", [led.name for led in self.leds])
         _unique("cameras", [c.name for c in self.all_cameras()])
+        polarised = [led.polarizer_deg is not None for led in self.leds]
+        if any(polarised) and not all(polarised):
+            i = polarised.index(not polarised[0])
+            raise ValueError(f"leds[{i}].polarizer_deg: give a polariser on every LED array or on none "
+                             f"(leds[0] has {'one' if polarised[0] else 'none'})")
         self.tissues()
         geometry = self.geometry()
         for i, led in enumerate(self.leds):

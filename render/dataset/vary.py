@@ -3,7 +3,8 @@
 Syntax: comma-separated `NAME=LOW..HIGH` or `NAME=A|B|C`, e.g.
 `fitzpatrick=I..VI,bmi=18..40,band=850..1550`. `fitzpatrick` is categorical: `I..VI` (or `1..6`)
 is every type in between, each equally likely. Other parameters are numeric: `LOW..HIGH` is drawn
-uniformly (continuous) from [LOW, HIGH], `A|B|C` uniformly from the listed values. Names are the
+uniformly (continuous) from [LOW, HIGH], `A|B|C` uniformly from the listed values; every number must
+be finite and inside the keyword's range (`scenes.overrides.SWEEP_RANGES`, e.g. band 470..1700 nm). Names are the
 keyword arguments of `scenes.Scene.with_overrides` (short aliases: band, led_angle, led_distance,
 led_power, polarizer).
 
@@ -21,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from materials.demographics import fitzpatrick_type
+from scenes.overrides import check_sweep_value
 
 __all__ = ["Vary", "parse_vary", "parameter_stream", "draw", "PARAMETERS", "MAX_ATTEMPTS"]
 
@@ -66,10 +68,15 @@ class Vary:
 
 
 def _number(name: str, text: str) -> float:
+    """A finite number inside the keyword's range (`scenes.overrides.SWEEP_RANGES`)."""
     try:
-        return float(text)
+        value = float(text)
     except ValueError:
         raise ValueError(f"vary.{name}: {text!r} is not a number") from None
+    try:
+        return check_sweep_value(name, value)
+    except ValueError as err:
+        raise ValueError(f"vary.{err}") from None
 
 
 def _fitzpatrick(text: str) -> int:

@@ -18,26 +18,27 @@ ROUND_TRIP_TOLERANCE_PX = 1e-3
 class CameraModel(BaseModel):
     """Intrinsics (px) and distortion coefficients of one camera."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     width: int = Field(ge=1, le=16384)
     height: int = Field(ge=1, le=16384)
-    fx: float = Field(gt=0.0)
-    fy: float = Field(gt=0.0)
+    fx: float = Field(gt=0.0, le=1e6)
+    fy: float = Field(gt=0.0, le=1e6)
     cx: float
     cy: float
-    k1: float = 0.0
-    k2: float = 0.0
-    p1: float = 0.0
-    p2: float = 0.0
-    k3: float = 0.0
+    #: Distortion within the ranges the scene schema allows (scenes.CameraOptics).
+    k1: float = Field(default=0.0, ge=-100.0, le=100.0)
+    k2: float = Field(default=0.0, ge=-100.0, le=100.0)
+    p1: float = Field(default=0.0, ge=-1.0, le=1.0)
+    p2: float = Field(default=0.0, ge=-1.0, le=1.0)
+    k3: float = Field(default=0.0, ge=-100.0, le=100.0)
 
     @model_validator(mode="after")
     def _check(self) -> "CameraModel":
         if not 0.0 <= self.cx <= self.width - 1:
-            raise ValueError(f"cx must lie in [0, width - 1] = [0, {self.width - 1}] px (got {self.cx})")
+            raise ValueError(f"cx: must lie in [0, width - 1] = [0, {self.width - 1}] px (got {self.cx})")
         if not 0.0 <= self.cy <= self.height - 1:
-            raise ValueError(f"cy must lie in [0, height - 1] = [0, {self.height - 1}] px (got {self.cy})")
+            raise ValueError(f"cy: must lie in [0, height - 1] = [0, {self.height - 1}] px (got {self.cy})")
         return self
 
     @property

@@ -2,7 +2,9 @@
 
 A file's top-level `kind` selects the model: `camera` → `Sensor`, `stereo_pair` → `StereoPair`
 (one `sensor:` block shared by both cameras, the right one's fixed patterns drawn with
-`pattern_seed + 1`), `tof` → `TofCamera`. The presets live next to this module.
+`pattern_seed + 1`), `tof` → `TofCamera`. The presets live next to this module. Every number is
+finite and bounded (the models forbid inf/NaN); a bad file raises one ValueError line naming the
+field, e.g. `sensor 'goldeye_p032': emva.read_noise_e: Input should be greater than or equal to 0`.
 """
 from __future__ import annotations
 
@@ -11,7 +13,9 @@ from pathlib import Path
 from typing import Annotated, Any
 
 import yaml
-from pydantic import Field, TypeAdapter
+from pydantic import Field, TypeAdapter, ValidationError
+
+from scenes.errors import describe
 
 from .sensor import Sensor
 from .stereo import StereoPair
@@ -31,8 +35,12 @@ def _expand_stereo(data: dict[str, Any]) -> dict[str, Any]:
     if not isinstance(shared, dict):
         raise ValueError("sensor: a stereo_pair file needs a `sensor:` mapping shared by both cameras")
     name = data.get("name", "stereo")
-    emva = dict(shared.get("emva", {}))
-    right_emva = {**emva, "pattern_seed": int(emva.get("pattern_seed", 0)) + 1}
+    emva = shared.get("emva", {})
+    right_emva = emva
+    if isinstance(emva, dict):  # anything else is refused when the cameras are validated
+        seed = emva.get("pattern_seed", 0)
+        valid_seed = isinstance(seed, int) and not isinstance(seed, bool)
+        right_emva = {**emva, "pattern_seed": seed + 1 if valid_seed else seed}
     data["left"] = {**shared, "kind": "camera", "name": f"{name}_left"}
     data["right"] = {**shared, "kind": "camera", "name": f"{name}_right", "emva": right_emva}
     return data
@@ -45,7 +53,12 @@ def sensor_from_mapping(data: dict[str, Any]) -> Sensor | StereoPair | TofCamera
     data = dict(data)
     if data.get("kind") == "stereo_pair" and "left" not in data:
         data = _expand_stereo(data)
-    return _ADAPTER.validate_python(data)
+    try:
+        return _ADAPTER.validate_python(data)
+    except ValidationError as err:
+        name = data.get("name")
+        prefix = f"sensor {name!r}: " if isinstance(name, str) else ""
+        raise ValueError(prefix + describe(err, AnySensor)) from None
 
 
 def load_sensor(name_or_path: str | Path) -> Sensor | StereoPair | TofCamera:

@@ -19,35 +19,35 @@ QUANTISATION_VARIANCE_DN2 = 1.0 / 12.0
 class EmvaParameters(BaseModel):
     """EMVA 1288 sensor parameters (electrons e⁻, digital numbers DN, seconds, °C)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     qe: TabulatedCurve
     system_gain_dn_per_e: float = Field(gt=0.0, le=100.0)
     read_noise_e: float = Field(ge=0.0, le=1e5)
     full_well_e: float = Field(gt=0.0, le=1e8)
     bit_depth: int = Field(ge=1, le=16)
-    offset_dn: float = Field(default=0.0, ge=0.0)
+    offset_dn: float = Field(default=0.0, ge=0.0, le=65535.0)
     dark_current_e_per_s: float = Field(default=0.0, ge=0.0, le=1e9)
     dark_reference_c: float = Field(default=25.0, ge=-100.0, le=100.0)
     dark_doubling_k: float = Field(default=7.0, gt=0.0, le=50.0)
     temperature_c: float = Field(default=25.0, ge=-100.0, le=100.0)
     prnu_fraction: float = Field(default=0.0, ge=0.0, lt=0.5)
     dsnu_e: float = Field(default=0.0, ge=0.0, le=1e6)
-    pattern_seed: int = Field(default=0, ge=0)
-    gain_min: float = Field(default=1.0, gt=0.0)
-    gain_max: float = Field(default=1.0, gt=0.0)
-    exposure_min_s: float = Field(default=1e-6, gt=0.0)
-    exposure_max_s: float = Field(default=1.0, gt=0.0)
+    pattern_seed: int = Field(default=0, ge=0, le=2**63 - 2)  # a stereo pair's right camera uses seed + 1
+    gain_min: float = Field(default=1.0, gt=0.0, le=1e4)
+    gain_max: float = Field(default=1.0, gt=0.0, le=1e4)
+    exposure_min_s: float = Field(default=1e-6, gt=0.0, le=3600.0)
+    exposure_max_s: float = Field(default=1.0, gt=0.0, le=3600.0)
 
     @model_validator(mode="after")
     def _check(self) -> "EmvaParameters":
         if self.offset_dn >= self.max_dn:
-            raise ValueError(f"offset_dn must be < 2^bit_depth - 1 = {self.max_dn} (got {self.offset_dn})")
+            raise ValueError(f"offset_dn: must be < 2^bit_depth - 1 = {self.max_dn} (got {self.offset_dn})")
         if self.gain_max < self.gain_min:
-            raise ValueError(f"gain_max must be >= gain_min (got {self.gain_min}..{self.gain_max})")
+            raise ValueError(f"gain_max: must be >= gain_min (got {self.gain_min}..{self.gain_max})")
         if self.exposure_max_s < self.exposure_min_s:
             raise ValueError(
-                f"exposure_max_s must be >= exposure_min_s (got {self.exposure_min_s}..{self.exposure_max_s})"
+                f"exposure_max_s: must be >= exposure_min_s (got {self.exposure_min_s}..{self.exposure_max_s})"
             )
         return self
 

@@ -28,7 +28,7 @@ class BandpassFilter(BaseModel):
     with that FWHM. Out of band the transmission falls to 10^-blocking_od (absolute OD).
     """
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     cwl_nm: float = Field(default=955.0, gt=200.0, lt=3000.0)
     fwhm_nm: float = Field(default=210.0, gt=0.0, lt=2000.0)
@@ -41,7 +41,7 @@ class BandpassFilter(BaseModel):
     @model_validator(mode="after")
     def _check(self) -> "BandpassFilter":
         if self.table is None and 10.0 ** (-self.blocking_od) >= self.peak_transmission:
-            raise ValueError("blocking_od must block below peak_transmission (10^-OD < peak_transmission)")
+            raise ValueError("blocking_od: must block below peak_transmission (10^-OD < peak_transmission)")
         return self
 
     def __call__(self, wavelength_nm: np.ndarray | float) -> np.ndarray:
@@ -61,7 +61,7 @@ class BandpassFilter(BaseModel):
 class Polarizer(BaseModel):
     """Linear polariser: principal transmittances t1 (max) and t2 (min), axis angle from image +x."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     t1: float = Field(default=0.8, gt=0.0, le=1.0)
     t2: float = Field(default=8e-4, ge=0.0, lt=1.0)
@@ -70,7 +70,7 @@ class Polarizer(BaseModel):
     @model_validator(mode="after")
     def _check(self) -> "Polarizer":
         if self.t2 >= self.t1:
-            raise ValueError(f"t2 must be < t1 (got t1={self.t1}, t2={self.t2})")
+            raise ValueError(f"t2: must be < t1 (got t1={self.t1}, t2={self.t2})")
         return self
 
     @property

@@ -16,7 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field
 class Optics(BaseModel):
     """Lens and pixel geometry: f-number, lens transmission, pixel pitch (µm), cos⁴ falloff on/off."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     f_number: float = Field(gt=0.5, le=64.0)
     lens_transmission: float = Field(default=0.9, gt=0.0, le=1.0)

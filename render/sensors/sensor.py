@@ -47,7 +47,7 @@ class Sensor(BaseModel):
     for the renderer, which does the Mueller transport, and is not applied again here.
     """
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     kind: Literal["camera"] = "camera"
     name: str

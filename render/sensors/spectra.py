@@ -7,6 +7,7 @@ gives spectral radiance.
 from __future__ import annotations
 
 import math
+from typing import Annotated
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -17,24 +18,24 @@ GAUSS_SIGMA_PER_FWHM = 1.0 / (2.0 * math.sqrt(2.0 * math.log(2.0)))
 class TabulatedCurve(BaseModel):
     """A curve in [0, 1] sampled at increasing wavelengths (nm), linear between samples, 0 outside."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
-    wavelength_nm: tuple[float, ...] = Field(min_length=2)
-    values: tuple[float, ...] = Field(min_length=2)
+    wavelength_nm: tuple[Annotated[float, Field(gt=0.0, le=1e5)], ...] = Field(min_length=2)
+    values: tuple[Annotated[float, Field(ge=0.0, le=1.0)], ...] = Field(min_length=2)
 
     @model_validator(mode="after")
     def _check(self) -> "TabulatedCurve":
         if len(self.wavelength_nm) != len(self.values):
             raise ValueError(
-                f"wavelength_nm and values must have the same length (got {len(self.wavelength_nm)} "
+                f"values: must have as many entries as wavelength_nm (got {len(self.wavelength_nm)} "
                 f"and {len(self.values)})"
             )
         if not np.all(np.diff(self.wavelength_nm) > 0):
-            raise ValueError("wavelength_nm must be strictly increasing")
+            raise ValueError("wavelength_nm: must be strictly increasing")
         if min(self.wavelength_nm) <= 0:
-            raise ValueError("wavelength_nm must be > 0 nm")
+            raise ValueError("wavelength_nm: must be > 0 nm")
         if min(self.values) < 0 or max(self.values) > 1:
-            raise ValueError("values must lie in [0, 1]")
+            raise ValueError("values: must lie in [0, 1]")
         return self
 
     def __call__(self, wavelength_nm: np.ndarray | float) -> np.ndarray:
@@ -52,7 +53,7 @@ class LedSpectrum(BaseModel):
     in which case the table is normalised to unit area and `peak_nm`/`fwhm_nm` are ignored.
     """
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     peak_nm: float = Field(default=940.0, gt=200.0, lt=3000.0)
     fwhm_nm: float = Field(default=40.0, gt=0.0, lt=1000.0)

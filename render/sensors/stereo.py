@@ -26,7 +26,7 @@ def _rotation_y(angle_rad: float) -> np.ndarray:
 class StereoPair(BaseModel):
     """Left and right sensors, baseline (mm) between their centres, convergence angle (deg)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     kind: Literal["stereo_pair"] = "stereo_pair"
     name: str

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
@@ -90,11 +90,11 @@ def four_tap_means(
 class TofIllumination(BaseModel):
     """The camera's own modulated LEDs: spectrum, on-axis radiant intensity (W/sr), cos^m beam."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     spectrum: LedSpectrum
     radiant_intensity_w_sr: float = Field(gt=0.0, le=1e3)
-    half_angle_deg: float = Field(gt=0.0, lt=90.0)
+    half_angle_deg: float = Field(ge=0.5, lt=90.0)  # narrower: cos^m loses all precision (as scenes.LedArray)
 
     @property
     def cos_exponent(self) -> float:
@@ -122,7 +122,7 @@ class TofFrame:
 class TofCamera(BaseModel):
     """AMCW TOF camera: geometry, optics, EMVA pixel, illumination and modulation settings."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
     kind: Literal["tof"] = "tof"
     name: str
@@ -131,24 +131,24 @@ class TofCamera(BaseModel):
     emva: EmvaParameters
     filter: BandpassFilter | None = None
     illumination: TofIllumination
-    modulation_frequency_mhz: float = Field(gt=0.0)
-    allowed_modulation_mhz: tuple[float, ...] = Field(min_length=1)
+    modulation_frequency_mhz: float = Field(gt=0.0, le=1000.0)
+    allowed_modulation_mhz: tuple[Annotated[float, Field(gt=0.0, le=1000.0)], ...] = Field(min_length=1)
     demodulation_contrast: float = Field(gt=0.0, le=1.0)
-    max_integration_register: int = Field(default=255, ge=0)
-    confidence_sigma_mm: float = Field(gt=0.0)
+    max_integration_register: int = Field(default=255, ge=0, le=65535)
+    confidence_sigma_mm: float = Field(gt=0.0, le=10000.0)
 
     @model_validator(mode="after")
     def _check(self) -> "TofCamera":
         if not any(math.isclose(self.modulation_frequency_mhz, f) for f in self.allowed_modulation_mhz):
             raise ValueError(
-                f"modulation_frequency_mhz must be one of {list(self.allowed_modulation_mhz)} MHz "
+                f"modulation_frequency_mhz: must be one of {list(self.allowed_modulation_mhz)} MHz "
                 f"(got {self.modulation_frequency_mhz})"
             )
         registers = self.max_integration_register
         shortest, longest = integration_time_s(0, registers), integration_time_s(registers, registers)
         if shortest < self.emva.exposure_min_s * (1 - 1e-9) or longest > self.emva.exposure_max_s * (1 + 1e-9):
             raise ValueError(
-                f"emva exposure_min_s..exposure_max_s must cover the integration times {shortest}..{longest} s "
+                f"emva: exposure_min_s..exposure_max_s must cover the integration times {shortest}..{longest} s "
                 f"of registers 0..max_integration_register"
             )
         return self

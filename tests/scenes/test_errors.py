@@ -40,7 +40,7 @@ CASES = {
     ),
     "negative depth": (
         _vein(0, points=[[-8.0, -20.0, 2.0], [-8.0, 20.0, -2.0]]),
-        r"veins\[0\]\.points: point 1: depth_mm must be in \(0, 100\] mm, got -2",
+        r"veins\[0\]\.points\[1\]: depth_mm must be in \(0, 100\] mm, got -2",
     ),
     "vein reaches the skin": (
         _vein(0, points=[[-8.0, -20.0, 0.4], [-8.0, 20.0, 0.4]]),
@@ -70,12 +70,12 @@ CASES = {
         _set(("leds", 0, "direction"), [0.0, 0.0, -1.0]),
         r"leds\[0\]\.aim_point_mm: give exactly one of aim_point_mm and direction",
     ),
-    "LED half angle 90": (_set(("leds", 1, "half_angle_deg"), 90), r"leds\[1\]\.half_angle_deg: must be in \(0, 90\) deg"),
+    "LED half angle 90": (_set(("leds", 1, "half_angle_deg"), 90), r"leds\[1\]\.half_angle_deg: must be in \[0\.5, 90\) deg"),
     "camera under the skin": (
         _set(("cameras", 0, "position_mm"), [0.0, 0.0, -2.0]),
         r"cameras\[0\]\.position_mm: position .* inside the tissue",
     ),
-    "principal point off the sensor": (_set(("cameras", 0, "cx"), 500), r"cameras\[0\]\.cx: must be in \[0, 160\] px"),
+    "principal point off the sensor": (_set(("cameras", 0, "cx"), 500), r"cameras\[0\]\.cx: must be in \[0, 159\] px"),
     "camera kind": (_set(("cameras", 0, "kind"), "rgb"), r"cameras\[0\]\.kind: Input should be 'swir', 'nir' or 'tof'"),
     "BMI out of range": (_set(("demographics", "bmi"), 95), r"demographics\.bmi: must be in \[10, 80\] kg/m\^2, got 95"),
     "Fitzpatrick VII": (_set(("demographics", "fitzpatrick"), 7), r"demographics\.fitzpatrick: must be in \[1, 6\], got 7"),
@@ -84,7 +84,7 @@ CASES = {
         r"demographics\.fitzpatrick: fitzpatrick must be 1\.\.6 or 'I'\.\.'VI', got 'VII'",
     ),
     "missing BMI": (lambda d: d["demographics"].pop("bmi"), r"demographics\.bmi: required field is missing"),
-    "unknown site kind": (_set(("site", "kind"), "torus"), r"site: Input tag 'torus' found using 'kind'"),
+    "unknown site kind": (_set(("site", "kind"), "torus"), r"site\.kind: Input tag 'torus' found using 'kind'"),
     "patch key on a forearm": (
         _set(("site", "kind"), "forearm"),
         r"site\.size_mm: unknown key \(allowed keys: kind, region, radius_mm, length_mm, texture\)",

@@ -116,7 +116,7 @@ def test_band_power_and_polariser_overrides():
 def test_path_overrides_and_their_errors():
     scene = load_scene("bench-small").with_overrides({"render.spp": 16, "veins[0].radius_mm": 0.6})
     assert scene.render.spp == 16 and scene.veins[0].radius_mm == 0.6
-    with pytest.raises(ValueError, match=r"override path veins\[9\]\.radius_mm \(at 9\): index must be in \[0, 2\]"):
+    with pytest.raises(ValueError, match=r"veins\[9\]: index must be in \[0, 2\] \(override path 'veins\[9\]\.radius_mm'\)"):
         load_scene("bench-small").with_overrides({"veins[9].radius_mm": 1.0})
     with pytest.raises(ValueError, match=r"render\.sppp: unknown key"):
         load_scene("bench-small").with_overrides({"render.sppp": 3})

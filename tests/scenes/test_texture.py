@@ -42,7 +42,7 @@ def test_a_texture_round_trips_through_json():
     ({"coverage": 1.2}, r"site.texture\[0\].coverage: must be in \(0, 1\]"),
     ({"feature_mm": 0.01}, r"site.texture\[0\].feature_mm: must be in \[0.05, 100\] mm"),
     ({"seed": -1}, r"site.texture\[0\].seed: must be in \[0, "),
-    ({"kind": "freckles"}, r"site.texture\[0\]: Input tag 'freckles'"),
+    ({"kind": "freckles"}, r"site.texture\[0\]\.kind: Input tag 'freckles'"),
     ({"amplitude": 0.2}, r"site.texture\[0\].amplitude: unknown key"),
 ])
 def test_bad_ink_fields_are_named(change, message):
