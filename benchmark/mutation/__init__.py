@@ -1,0 +1,1 @@
+"""Mutation testing of the renderer and sensors (issue 16): `python -m benchmark.mutation`."""

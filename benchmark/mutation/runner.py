@@ -1,0 +1,312 @@
+"""Mutation testing of the physics core with cosmic-ray's mutation operators (issue 16).
+
+For each module in `config.toml` the mutants are enumerated with cosmic-ray (the operators listed
+there), each is written into a scratch copy of the committed tree (`git archive HEAD`; the
+working tree is never touched), and the module's mapped tests run on it with pytest (`-x`, one
+process, a timeout of `timeout_factor` × the unmutated run). Outcomes: `killed` (a test failed or
+could not be collected), `survived` (every mapped test passed), `timeout`. Survivors listed in
+`equivalent.toml` (with the reason the change cannot alter any result) are `equivalent` and left out
+of the score, killed + timeout over the non-equivalent mutants.
+
+Results go to results/mutation.json (every mutant, with the diff of each survivor) and
+results/mutation.md; a rerun keeps the mutants already run (`--fresh` drops
+them; a module whose source or mapped test files changed is run again). `--sample N --seed S` runs a seeded random subset per module; `--budget-s` stops starting
+mutants after that many seconds, leaving the rest `pending`.
+"""
+from __future__ import annotations
+
+import argparse
+import concurrent.futures
+import difflib
+import hashlib
+import io
+import json
+import os
+import random
+import subprocess
+import sys
+import tarfile
+import tempfile
+import threading
+import time
+import tomllib
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from render.io import write_json, write_text
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
+RESULTS_JSON = ROOT / "results" / "mutation.json"
+RESULTS_MD = ROOT / "results" / "mutation.md"
+
+
+@dataclass
+class Mutant:
+    """One mutant: where, which operator, what happened. `key` is stable across runs at one commit."""
+
+    module: str
+    operator: str
+    occurrence: int
+    line: int
+    col: int
+    outcome: str = "pending"  # killed | survived | timeout | equivalent | pending
+    seconds: float = 0.0
+    failed_test: str = ""
+    diff: str = ""
+    reason: str = ""
+
+    @property
+    def key(self) -> str:
+        return f"{self.module}:{self.line}:{self.col}:{self.operator}:{self.occurrence}"
+
+
+def load_config(path: Path = HERE / "config.toml") -> dict:
+    """The operators, timeouts and module → tests mapping."""
+    with open(path, "rb") as f:
+        return tomllib.load(f)
+
+
+def load_equivalent(path: Path = HERE / "equivalent.toml") -> dict[tuple[str, int, str, str], str]:
+    """(module, line, operator, mutated line stripped) → reason, for mutants that cannot change a result."""
+    if not path.exists():
+        return {}
+    with open(path, "rb") as f:
+        data = tomllib.load(f)
+    return {(e["module"], int(e["line"]), e["operator"], e["mutated"].strip()): e["reason"]
+            for e in data.get("equivalent", [])}
+
+
+def enumerate_mutants(module: str, operators: list[str], root: Path) -> list[Mutant]:
+    """Every mutant cosmic-ray's `operators` make in `module` (a path under `root`)."""
+    from cosmic_ray.ast import ast_nodes, get_ast_from_path
+    from cosmic_ray.plugins import get_operator
+
+    tree = get_ast_from_path(root / module)
+    out = []
+    for name in operators:
+        operator = get_operator(name)()
+        positions = [start for node in ast_nodes(tree) for start, _ in operator.mutation_positions(node)]
+        out += [Mutant(module, name, k, line, col) for k, (line, col) in enumerate(positions)]
+    return out
+
+
+def mutated_source(source: str, mutant: Mutant) -> str | None:
+    """The module source with the mutant applied (None if cosmic-ray finds nothing to change)."""
+    from cosmic_ray.mutating import mutate_code
+    from cosmic_ray.plugins import get_operator
+
+    return mutate_code(source, get_operator(mutant.operator)(), mutant.occurrence)
+
+
+def _diff(original: str, mutated: str, module: str) -> str:
+    return "".join(difflib.unified_diff(original.splitlines(True), mutated.splitlines(True), f"a/{module}",
+                                        f"b/{module}", n=1))
+
+
+def _mutated_line(diff: str) -> str:
+    added = [line[1:] for line in diff.splitlines() if line.startswith("+") and not line.startswith("+++")]
+    return added[0].strip() if added else ""
+
+
+def scratch_tree(dest: Path) -> str:
+    """Extract the committed tree (HEAD) into `dest`; returns the commit id."""
+    commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, check=True, capture_output=True,
+                            text=True).stdout.strip()
+    archive = subprocess.run(["git", "archive", "--format=tar", commit], cwd=ROOT, check=True,
+                             capture_output=True).stdout
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+        tar.extractall(dest, filter="data")
+    return commit
+
+
+def run_tests(tree: Path, tests: list[str], timeout_s: float) -> tuple[str, float, str]:
+    """pytest on `tests` in `tree`: ('passed' | 'failed' | 'timeout', seconds, first failing test)."""
+    cmd = [sys.executable, "-m", "pytest", "-p", "no:xdist", "-p", "no:cacheprovider", "-x", "-q",
+           "--no-header", "-rf", *tests]
+    start = time.perf_counter()
+    # no bytecode cache: a mutant of the same size written in the same second as an earlier
+    # version of the file could otherwise be run from that version's stale .pyc
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+    try:
+        proc = subprocess.run(cmd, cwd=tree, capture_output=True, text=True, timeout=timeout_s, env=env)
+    except subprocess.TimeoutExpired:
+        return "timeout", time.perf_counter() - start, ""
+    seconds = time.perf_counter() - start
+    if proc.returncode == 0:
+        return "passed", seconds, ""
+    if proc.returncode == 5:
+        raise RuntimeError(f"no tests collected for {tests} (check config.toml)")
+    failed = next((line.split()[1] for line in proc.stdout.splitlines() if line.startswith(("FAILED", "ERROR"))),
+                  f"exit {proc.returncode}")
+    return "failed", seconds, failed
+
+
+class _Trees:
+    """A pool of scratch trees, one per parallel job, each restored after every mutant."""
+
+    def __init__(self, base: Path, jobs: int):
+        self.paths = [base / f"tree{k}" for k in range(jobs)]
+        self.commit = ""
+        for path in self.paths:
+            path.mkdir(parents=True)
+            self.commit = scratch_tree(path)
+        self._free = list(self.paths)
+        self._lock = threading.Lock()
+
+    def take(self) -> Path:
+        with self._lock:
+            return self._free.pop()
+
+    def give(self, path: Path) -> None:
+        with self._lock:
+            self._free.append(path)
+
+
+def inputs_sha256(tree: Path, module: str, tests: list[str]) -> str:
+    """Hash of the module's source and of every mapped test file (a changed one invalidates old outcomes)."""
+    digest = hashlib.sha256()
+    for path in [module, *sorted({t.split("::")[0] for t in tests})]:
+        digest.update(path.encode() + b"\0" + (tree / path).read_bytes())
+    return digest.hexdigest()
+
+
+def _run_mutant(trees: _Trees, mutant: Mutant, tests: list[str], timeout_s: float) -> Mutant:
+    tree = trees.take()
+    target = tree / mutant.module
+    original = target.read_text()
+    try:
+        mutated = mutated_source(original, mutant)
+        if mutated is None:
+            mutant.outcome, mutant.reason = "killed", "no mutation possible (cosmic-ray)"
+            return mutant
+        target.write_text(mutated)
+        status, mutant.seconds, mutant.failed_test = run_tests(tree, tests, timeout_s)
+        mutant.outcome = {"passed": "survived", "failed": "killed", "timeout": "timeout"}[status]
+        if mutant.outcome == "survived":
+            mutant.diff = _diff(original, mutated, mutant.module)
+        return mutant
+    finally:
+        target.write_text(original)
+        trees.give(tree)
+
+
+def _summary(mutants: list[Mutant]) -> dict[str, int | float | None]:
+    count = {k: sum(m.outcome == k for m in mutants) for k in ("killed", "survived", "timeout", "equivalent",
+                                                                "pending")}
+    scored = count["killed"] + count["timeout"] + count["survived"]
+    count["total"] = len(mutants)
+    count["score"] = (count["killed"] + count["timeout"]) / scored if scored else None
+    return count
+
+
+def write_results(state: dict) -> None:
+    """results/mutation.json and results/mutation.md from the run state."""
+    write_json(RESULTS_JSON, state)
+    lines = ["# Mutation testing of the physics core", "",
+             f"`python -m benchmark.mutation` (cosmic-ray {state['cosmic_ray']}, {len(state['operators'])} operators, "
+             f"see benchmark/mutation/config.toml), commit `{state['commit'][:10]}`, "
+             f"{state['jobs']} job(s). Score = (killed + timeout) / (killed + timeout + survived); "
+             "equivalent mutants (benchmark/mutation/equivalent.toml) are left out; pending ones were not run "
+             "(sampled out or over the time budget).", "",
+             "| module | mutants | killed | timeout | survived | equivalent | pending | score | tests |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for module, entry in state["modules"].items():
+        c = entry["summary"]
+        score = "—" if c["score"] is None else f"{100 * c['score']:.1f} %"
+        lines.append(f"| `{module}` | {c['total']} | {c['killed']} | {c['timeout']} | {c['survived']} | "
+                     f"{c['equivalent']} | {c['pending']} | {score} | {len(entry['tests'])} |")
+    for module, entry in state["modules"].items():
+        survivors = [m for m in entry["mutants"] if m["outcome"] in ("survived", "equivalent")]
+        if not survivors:
+            continue
+        lines += ["", f"## `{module}`: surviving mutants", ""]
+        for m in survivors:
+            label = "equivalent: " + m["reason"] if m["outcome"] == "equivalent" else "survived"
+            lines += [f"- line {m['line']}, `{m['operator'].split('/')[-1]}` #{m['occurrence']} ({label})", "",
+                      "```diff", m["diff"].rstrip(), "```", ""]
+    write_text(RESULTS_MD, "\n".join(lines).rstrip() + "\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmark.mutation", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--modules", nargs="*", default=None, help="modules to mutate (default: all in config.toml)")
+    parser.add_argument("--jobs", type=int, default=1, help="mutants run in parallel (one scratch tree each)")
+    parser.add_argument("--sample", type=int, default=None, help="run a random subset of N mutants per module")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the --sample subset")
+    parser.add_argument("--budget-s", type=float, default=None, help="start no mutant after this many seconds")
+    parser.add_argument("--fresh", action="store_true", help="forget mutants run before at this commit")
+    args = parser.parse_args(argv)
+    from importlib.metadata import version
+
+    config = load_config()
+    equivalent = load_equivalent()
+    modules = args.modules or list(config["modules"])
+    unknown = [m for m in modules if m not in config["modules"]]
+    if unknown:
+        raise ValueError(f"--modules: not in benchmark/mutation/config.toml: {unknown}")
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="veinbench-mutation-") as tmp:
+        trees = _Trees(Path(tmp), max(1, args.jobs))
+        previous = json.loads(RESULTS_JSON.read_text()) if RESULTS_JSON.exists() and not args.fresh else {}
+        state = {"cosmic_ray": version("cosmic-ray"), "commit": trees.commit, "operators": config["operators"],
+                 "jobs": args.jobs, "sample": args.sample, "seed": args.seed,
+                 "modules": {m: e for m, e in previous.get("modules", {}).items() if m not in modules}}
+        for module in modules:
+            tests = config["modules"][module]["tests"]
+            sha = inputs_sha256(trees.paths[0], module, tests)
+            before = previous.get("modules", {}).get(module, {})
+            done = {m["key"]: m for m in before.get("mutants", []) if m["outcome"] != "pending"
+                    and before.get("inputs_sha256") == sha and before.get("tests") == tests}
+            status, baseline_s, failed = run_tests(trees.paths[0], tests, timeout_s=1800)
+            if status != "passed":
+                raise RuntimeError(f"{module}: the mapped tests fail without a mutant ({failed})")
+            timeout_s = max(config["min_timeout_s"], config["timeout_factor"] * baseline_s)
+            mutants = enumerate_mutants(module, config["operators"], trees.paths[0])
+            chosen = set(range(len(mutants)))
+            if args.sample is not None and args.sample < len(mutants):
+                chosen = set(random.Random(args.seed).sample(range(len(mutants)), args.sample))
+            todo = []
+            for k, mutant in enumerate(mutants):
+                if mutant.key in done:
+                    mutants[k] = Mutant(**{f: done[mutant.key][f] for f in Mutant.__dataclass_fields__})
+                    if mutants[k].outcome == "equivalent":
+                        mutants[k].outcome = "survived"  # re-triaged against equivalent.toml below
+                elif k in chosen:
+                    todo.append(mutant)
+            print(f"{module}: {len(mutants)} mutants, {len(todo)} to run, tests {baseline_s:.0f} s unmutated, "
+                  f"timeout {timeout_s:.0f} s", flush=True)
+            entry = {"tests": tests, "inputs_sha256": sha, "commit": trees.commit, "baseline_s": baseline_s,
+                     "timeout_s": timeout_s}
+            state["modules"][module] = entry
+
+            def record() -> None:
+                for m in mutants:
+                    if m.outcome == "survived":
+                        reason = equivalent.get((m.module, m.line, m.operator, _mutated_line(m.diff)))
+                        if reason:
+                            m.outcome, m.reason = "equivalent", reason
+                entry["mutants"] = [{**asdict(m), "key": m.key} for m in mutants]
+                entry["summary"] = _summary(mutants)
+                write_results(state)
+
+            with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+                futures = {}
+                for mutant in todo:
+                    if args.budget_s is not None and time.perf_counter() - start > args.budget_s:
+                        break
+                    futures[pool.submit(_run_mutant, trees, mutant, tests, timeout_s)] = mutant
+                    while len(futures) >= max(1, args.jobs):
+                        finished, _ = concurrent.futures.wait(futures, return_when="FIRST_COMPLETED")
+                        for f in finished:
+                            m = f.result()
+                            print(f"  {m.outcome:9s} {m.line:4d} {m.operator.split('/')[-1]} #{m.occurrence} "
+                                  f"{m.seconds:.0f} s", flush=True)
+                            del futures[f]
+                        record()
+                for f in concurrent.futures.as_completed(futures):
+                    m = f.result()
+                    print(f"  {m.outcome:9s} {m.line:4d} {m.operator.split('/')[-1]} #{m.occurrence} {m.seconds:.0f} s",
+                          flush=True)
+            record()
+    return 0
