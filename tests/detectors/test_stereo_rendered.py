@@ -36,6 +36,7 @@ from render.capture import camera_sensor, scene_led_spectrum
 from render.image import CameraRenderer
 from render.truth import calibration, camera_truth
 from scenes import load_scene
+from scenes.texture import InkTexture, surface_uv_mm
 
 WIDTH_PX, HEIGHT_PX = 480, 48
 BAND_NM = 940.0
@@ -44,6 +45,11 @@ INK = {"kind": "ink", "optical_density": 0.5, "coverage": 0.5, "feature_mm": 0.6
 MIN_DISPARITY, NUM_DISPARITIES, BLOCK = 168, 48, 7
 RENDER_SEEDS = (11, 12)
 NOISE_SEED = 0
+
+
+def _arm_radius_mm() -> float:
+    """Radius of the chen2013 forearm's skin cylinder (mm), for its surface coordinates."""
+    return float(load_scene("chen2013-forearm-acf").geometry().surface.radius_mm)
 
 
 def _windows(scene):
@@ -59,16 +65,18 @@ def _windows(scene):
 
 
 def _frames(scene, cameras):
-    """8-bit frames of both cameras: render, EMVA exposure at each camera's exposure time, 10 → 8 bits."""
+    """8-bit frames of both cameras: render, EMVA exposure at each camera's exposure time, 10 → 8 bits;
+    and the left camera's radiance (W m⁻² sr⁻¹)."""
     rng = np.random.default_rng(NOISE_SEED)
-    frames = []
+    frames, radiances = [], []
     for camera, seed in zip(cameras, RENDER_SEEDS):
         radiance = CameraRenderer(scene, camera).render_band(BAND_NM, spp=SPP, seed=seed).radiance
         sensor = camera_sensor(scene, camera)
         frame = sensor.expose(radiance[None], [BAND_NM], scene_led_spectrum(scene), camera.exposure_s,
                               sensor.emva.gain_min, rng)
         frames.append((frame.dn >> (sensor.emva.bit_depth - 8)).clip(0, 255).astype(np.uint8))
-    return frames
+        radiances.append(radiance)
+    return frames, radiances[0]
 
 
 def _rig(cameras, baseline_scale=1.0):
@@ -100,13 +108,14 @@ def rig_views():
         {"render.bands_nm": [BAND_NM], "render.similarity": True})
     inked = plain.with_overrides({"site.texture": [INK]})
     cameras = _windows(plain)
-    depth = camera_truth(plain, cameras[0]).surface_depth_mm
-    return cameras, depth, _frames(inked, cameras), _frames(plain, cameras)
+    truth = camera_truth(plain, cameras[0])
+    (inked_frames, inked_radiance), (plain_frames, plain_radiance) = _frames(inked, cameras), _frames(plain, cameras)
+    return cameras, truth.surface_depth_mm, inked_frames, plain_frames, truth, inked_radiance, plain_radiance
 
 
 def test_windows_keep_the_focal_length_and_see_the_arm_top_within_the_disparity_range(rig_views):
     """The top of the arm (world origin) lands in both rectified views, MIN_DISPARITY + ~32 px apart."""
-    cameras, _, _, _ = rig_views
+    cameras = rig_views[0]
     rectification = rectify(_rig(cameras))
     assert all(c.fx == pytest.approx(666.667) for c in cameras)
     assert rectification.p1[0, 0] == pytest.approx(710, rel=0.01)  # alpha 0 crops the keystoned corners
@@ -121,7 +130,7 @@ def test_windows_keep_the_focal_length_and_see_the_arm_top_within_the_disparity_
 
 
 def test_sgbm_reconstructs_the_rendered_inked_forearm_within_half_a_millimetre(rig_views):
-    cameras, depth, inked, _ = rig_views
+    cameras, depth, inked = rig_views[:3]
     errors, arm = _depth_errors_mm(inked, cameras, depth)
     assert errors.size > 0.8 * arm  # measured 91 %
     assert np.median(np.abs(errors)) < 0.5  # done-when criterion; measured 0.24 mm
@@ -130,13 +139,31 @@ def test_sgbm_reconstructs_the_rendered_inked_forearm_within_half_a_millimetre(r
 
 def test_a_two_percent_baseline_error_is_detected(rig_views):
     """The check can fail: a baseline mis-calibrated by 2 % scales every depth by 2 % (~5 mm here)."""
-    cameras, depth, inked, _ = rig_views
+    cameras, depth, inked = rig_views[:3]
     errors, _ = _depth_errors_mm(inked, cameras, depth, baseline_scale=1.02)
     assert np.median(np.abs(errors)) > 2.0  # measured 5.1 mm
 
 
 def test_untextured_skin_gives_sgbm_nothing_to_match(rig_views):
-    """The finding that motivates the texture: without ink the same rig fails the criterion."""
-    cameras, depth, _, plain = rig_views
-    errors, arm = _depth_errors_mm(plain, cameras, depth)
-    assert errors.size < 0.6 * arm or np.median(np.abs(errors)) > 1.0  # measured 41 %, 9.5 mm
+    """The finding that motivates the texture: without ink the same rig fails the criterion, and
+    not because the untextured frames are broken. The plain frames show a lit arm (median arm DN
+    within 5–95 % of full scale in the left view) whose light the ink dims as subsurface light must:
+    a path enters at the pixel's skin point and leaves elsewhere, each through the ink's one-way
+    transmittance T (1, or t = 10^−OD on the inked share c of the arm), so the mean inked/plain
+    arm radiance lies between E[T]² (entry and exit uncorrelated) and E[T²] (the same point),
+    with c measured from the ink field at the arm points the left camera sees (± 3 % for render noise).
+
+    Guards against (issue 16) this test passing on any broken renderer: e.g. the subsurface score
+    dropped in `CameraRenderer._pass` (`out["sub"] = totals.top` → `totals.top * 0`), which leaves
+    the untextured frames unmatched as well."""
+    cameras, depth, _, plain, truth, inked_radiance, plain_radiance = rig_views
+    arm = truth.roi
+    assert 0.05 * 255 < np.median(plain[0][arm]) < 0.95 * 255, np.median(plain[0][arm])
+    u, v = surface_uv_mm("forearm", truth.surface_point_mm[arm], _arm_radius_mm())
+    coverage = float(InkTexture(**INK).inked(u, v).mean())
+    t = 10 ** -INK["optical_density"]
+    mean_t, mean_t2 = 1 - coverage * (1 - t), 1 - coverage * (1 - t * t)
+    ratio = inked_radiance[arm].mean() / plain_radiance[arm].mean()
+    assert 0.97 * mean_t ** 2 < ratio < 1.03 * mean_t2, (ratio, mean_t ** 2, mean_t2, coverage)
+    errors, arm_px = _depth_errors_mm(plain, cameras, depth)
+    assert errors.size < 0.6 * arm_px or np.median(np.abs(errors)) > 1.0  # measured 41 %, 9.5 mm
