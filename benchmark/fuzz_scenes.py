@@ -42,7 +42,7 @@ FRAME_SPP = 2
 _BAD_SET_PATHS = ("", "veins[99].radius_mm", "render..spp", "render.spp.x", "leds[-1].peak_nm", "veins.radius_mm",
                   "cameras[0]]", "nope.deeper")
 #: Texts a `--vary` or `--param` value list may hold.
-_NUMBER_TEXTS = ("nan", "inf", "-inf", "1e308", "-1e308", "1e30", "0", "-1", "1e-300", "", "x", "5", "940",
+_NUMBER_TEXTS = ("nan", "inf", "-inf", "1e308", "-1e308", "1e999", "1e30", "0", "-1", "1e-300", "", "x", "5", "940",
                  "1300", "30", "45", "120", "10", "25", "II", "VII")
 
 
@@ -221,7 +221,7 @@ def run_fuzz(mutations: int, seed: int = 0, render: int | None = None,
     """Run `mutations` seeded mutations over `targets()`; render the first `render` accepted scene
     mutants (None: all). Returns counts per target and every failure (empty lists when all is well)."""
     all_targets = targets()
-    counts = {t.name: {"mutations": 0, "accepted": 0, "refused": 0, "failed": 0} for t in all_targets}
+    counts = {t.name: {"mutations": 0, "accepted": 0, "refused": 0, "failed": 0, "rendered": 0} for t in all_targets}
     failures: list[dict[str, Any]] = []
     absurd: list[dict[str, Any]] = []
     renders = {"rendered": 0, "skipped": 0, "failed": 0, "not_rendered": 0, "seconds": 0.0}
@@ -249,11 +249,16 @@ def run_fuzz(mutations: int, seed: int = 0, render: int | None = None,
                     status, why = render_tiny(target.scene_of(outcome.result))
                     renders["seconds"] += time.perf_counter() - t0
                     renders[status] += 1
+                    count["rendered"] += status == "rendered"
                     if status == "failed":
                         render_failures.append({**record, "problem": why})
         if progress:
             progress(i + 1)
-    return {"mutations": mutations, "seed": seed, "render_limit": render, "seconds": time.perf_counter() - start,
+    limits = {"frame_px": FRAME_PX, "frame_spp": FRAME_SPP, "position_limit_mm": fuzz.POSITION_LIMIT_MM,
+              "magnitude_limit": fuzz.MAGNITUDE_LIMIT, "hostile_values": [repr(v) for v in fuzz.HOSTILE_VALUES],
+              "scale_factors": list(fuzz.SCALE_FACTORS)}
+    return {"mutations": mutations, "seed": seed, "render_limit": render, "limits": limits,
+            "seconds": time.perf_counter() - start,
             "targets": counts, "failures": failures, "absurd_accepted": absurd, "renders": renders,
             "render_failures": render_failures}
 
@@ -261,7 +266,8 @@ def run_fuzz(mutations: int, seed: int = 0, render: int | None = None,
 def _markdown(report: dict[str, Any]) -> str:
     r = report["renders"]
     total = {k: sum(c[k] for c in report["targets"].values()) for k in ("mutations", "accepted", "refused", "failed")}
-    rows = "\n".join(f"| {name} | {c['mutations']} | {c['accepted']} | {c['refused']} | {c['failed']} |"
+    columns = ("mutations", "accepted", "rendered", "refused", "failed")
+    rows = "\n".join(f"| {name} | " + " | ".join(str(c[k]) for k in columns) + " |"
                      for name, c in report["targets"].items())
     per_render = r["seconds"] / max(1, r["rendered"] + r["failed"])
     lines = [
@@ -274,10 +280,11 @@ def _markdown(report: dict[str, Any]) -> str:
         "a field, or be accepted with every number finite and within bounds (positions within ±10 m); an "
         f"accepted scene is rendered through its first camera at {FRAME_PX}×{FRAME_PX} px, {FRAME_SPP} spp "
         "(two passes of 1 spp), first band, and its radiance must be finite.", "",
-        "| target | mutations | accepted | refused (clean ValueError) | failed |", "|---|---:|---:|---:|---:|",
+        "| target | mutations | accepted | rendered | refused (clean ValueError) | failed |",
+        "|---|---:|---:|---:|---:|---:|",
         rows,
-        f"| **all** | **{total['mutations']}** | **{total['accepted']}** | **{total['refused']}** | "
-        f"**{total['failed']}** |", "",
+        f"| **all** | **{total['mutations']}** | **{total['accepted']}** | **{r['rendered']}** | "
+        f"**{total['refused']}** | **{total['failed']}** |", "",
         f"- exceptions other than a one-line `ValueError` naming a field: **{len(report['failures'])}**",
         f"- accepted inputs holding a non-finite or out-of-bound number: **{len(report['absurd_accepted'])}**",
         f"- accepted scenes rendered at {FRAME_PX}×{FRAME_PX} px with finite radiance: **{r['rendered']}**; "

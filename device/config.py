@@ -28,7 +28,8 @@ __all__ = [
 
 PRESET_DIR = Path(__file__).parent / "presets"
 
-_Pos = Annotated[float, interval(0, 1e9, lo_open=True)]
+#: A link's payload rate, bytes/s (up to 1 GB/s).
+_BytesPerS = Annotated[float, interval(0, 1e9, "bytes/s", lo_open=True)]
 _Seconds = Annotated[float, interval(0, 3600, "s", lo_open=True)]
 #: A length, mm (within the scenes' 10 m position limit).
 _Length = Annotated[float, interval(0, POSITION_LIMIT_MM, "mm", lo_open=True)]
@@ -62,7 +63,7 @@ class StereoSettings(_Model):
     #: Vertical blanking rows (ASSUMPTION: 45 rows give the 60 fps full-frame rate).
     vblank_rows: Annotated[int, interval(0, 10000)] = 45
     #: Link bandwidth (FireWire 400: 50 MB/s), bytes per second; 2 bytes per pixel.
-    link_bytes_per_s: _Pos = 50e6
+    link_bytes_per_s: _BytesPerS = 50e6
     #: Folder of a recorded dataset (replay backend), relative to the config file.
     dataset: str | None = None
 
@@ -83,7 +84,7 @@ class TofSettings(_Model):
     #: ASSUMPTION: sensor readout and on-camera phase computation per frame.
     readout_s: _Seconds = 5e-3
     #: ASSUMPTION: USB 2.0 payload rate; 6 bytes per pixel (distance, amplitude, confidence as uint16 [R1]).
-    link_bytes_per_s: _Pos = 30e6
+    link_bytes_per_s: _BytesPerS = 30e6
 
 
 class LedSettings(_Model):
@@ -93,9 +94,9 @@ class LedSettings(_Model):
     current_mA: Annotated[float, interval(0, 1000, "mA")] = 100.0
     max_current_mA: Annotated[float, interval(0, 1000, "mA", lo_open=True)] = 100.0
     #: Radiant intensity per mA: SMC870 10 mW/sr at 50 mA, 20 mW/sr at 100 mA.
-    mW_sr_per_mA: _Pos = 0.2
-    forward_voltage_v: _Pos = 1.45
-    thermal_resistance_k_w: _Pos = 190.0
+    mW_sr_per_mA: Annotated[float, interval(0, 100, "mW/sr per mA", lo_open=True)] = 0.2
+    forward_voltage_v: Annotated[float, interval(0, 10, "V", lo_open=True)] = 1.45
+    thermal_resistance_k_w: Annotated[float, interval(0, 1e4, "K/W", lo_open=True)] = 190.0
     ambient_c: Annotated[float, interval(-40, 80, "°C")] = 25.0
     #: ASSUMPTION: heatsink time constant after a change of cooling.
     heatsink_time_constant_s: _Seconds = 3.0
@@ -110,7 +111,7 @@ class PolarizerSettings(_Model):
     #: Camera polariser angle (deg; None: as in the scene, crossed with the LED polarisers).
     angle_deg: Annotated[float, interval(0, 180, "deg", hi_open=True)] | None = None
     #: ASSUMPTION: rotation stage speed.
-    speed_deg_s: _Pos = 90.0
+    speed_deg_s: Annotated[float, interval(0, 1e4, "deg/s", lo_open=True)] = 90.0
 
 
 class AxisSettings(_Model):

@@ -81,16 +81,17 @@ class ForearmSite(_SiteModel):
     kind: Literal["forearm"]
     region: Region
     #: Outer (skin) radius, mm.
-    radius_mm: Annotated[float, interval(5, 200, "mm")]
+    radius_mm: Annotated[float, interval(5, 200, "mm"), Field(description="skin radius of the limb, [5, 200] mm")]
     #: Length along y, mm; the limb spans y in [-length/2, length/2].
-    length_mm: Annotated[float, interval(0, 2000, "mm", lo_open=True)]
+    length_mm: Annotated[float, interval(0, 2000, "mm", lo_open=True),
+                         Field(description="limb length along y, (0, 2000] mm")]
     #: Skin surface texture (melanin mottling, ink speckle), applied by the renderer.
     texture: list[SkinTexture] = []
 
 
 Site = Annotated[Union[PlanarSite, ForearmSite], Field(discriminator="kind")]
 
-_Thickness = Annotated[float, interval(0, 100, "mm", lo_open=True)]
+_Thickness = Annotated[float, interval(0, 100, "mm", lo_open=True), Field(description="layer thickness, (0, 100] mm")]
 #: A `materials.Tissue` override: finite here, its range checked by `materials`.
 _TissueValue = Annotated[float, AfterValidator(check_finite)]
 
@@ -146,14 +147,15 @@ class Vein(_Model):
 
     name: Name
     points: Annotated[list[SurfacePoint], Field(min_length=2)]
-    radius_mm: Annotated[float, interval(0, 10, "mm", lo_open=True)]
+    radius_mm: Annotated[float, interval(0, 10, "mm", lo_open=True), Field(description="tube radius, (0, 10] mm")]
     #: Oxygen saturation of the blood, 0..1.
     saturation: Annotated[float, interval(0, 1)] = VENOUS_SATURATION
     spline: bool = False
     #: Longest sample spacing along the centreline: each sample is one capsule for the renderer.
     #: 2 mm keeps a chord within 2^2 / (8 R) = 0.014 mm of a 35 mm-radius arc; from 0.05 mm (the
     #: renderer simplifies centrelines to 0.01 mm), at most `MAX_CENTRELINE_SAMPLES` samples a vein.
-    step_mm: Annotated[float, interval(0.05, 50, "mm")] = 2.0
+    step_mm: Annotated[float, interval(0.05, 50, "mm"),
+                       Field(description="longest centreline sample spacing, [0.05, 50] mm")] = 2.0
     #: Names of veins this one may touch or overlap (a junction, e.g. the median cubital vein).
     junction_with: list[Name] = []
 

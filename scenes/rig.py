@@ -196,7 +196,8 @@ class StereoPair(_Model):
     """
 
     name: Name
-    baseline_mm: Annotated[float, interval(0, 2000, "mm", lo_open=True)]
+    baseline_mm: Annotated[float, interval(0, 2000, "mm", lo_open=True),
+                           Field(description="distance between the two camera centres, (0, 2000] mm")]
     convergence_deg: Annotated[float, interval(0, 90, "deg", hi_open=True)] = 0.0
     center_mm: Position
     look_at_mm: Position

@@ -30,7 +30,8 @@ class RenderSettings(BaseModel):
     #: Lambertian albedo of the table under the limb and its depth below the skin top (mm; None:
     #: 25 mm under a planar patch, the limb's diameter under a forearm).
     table_albedo: Annotated[float, interval(0, 1)] = 0.2
-    table_depth_mm: Annotated[float, interval(0, 1000, "mm", lo_open=True)] | None = None
+    table_depth_mm: Annotated[float, interval(0, 1000, "mm", lo_open=True),
+                              Field(description="depth of the table below the skin top, (0, 1000] mm")] | None = None
 
     @field_validator("bands_nm")
     @classmethod

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import math
+import re
 
 import numpy as np
 import pytest
@@ -174,3 +175,20 @@ def test_a_scene_with_nothing_to_image_is_skipped_not_failed():
     data = read_scene_data("bench-small")
     data["leds"] = []
     assert render_tiny(Scene.from_data(data)) == ("skipped", "no LED array")
+
+
+@pytest.mark.parametrize("option, value, expected", [
+    ("--set", "leds[0].line.start_mm=[1e308, 0, 80]", r"leds\[0\]\.line\.start_mm: each coordinate must be in"),
+    ("--set", "veins[0].points[0]=[.nan, 0, 2]", r"veins\[0\]\.points\[0\]: x_mm and y_mm must be in"),
+    ("--vary", "band=-inf..1e308", r"vary\.band_nm: must be in \[470, 1700\] nm, got -inf"),
+])
+def test_the_cli_refuses_bad_set_and_vary_values_in_one_line(tmp_path, capsys, option, value, expected):
+    from benchmark.cli import main
+
+    out = tmp_path / "data"
+    args = ["dataset", "generate", "--preset", "bench-small", "--samples", "1", "--out", str(out), "--no-progress",
+            option, value] + (["--vary", "none"] if option == "--set" else [])
+    assert main(args) == 2
+    message = capsys.readouterr().err
+    assert message.count("\n") == 1 and re.search(expected, message), message
+    assert not out.exists()
