@@ -192,3 +192,22 @@ def test_the_cli_refuses_bad_set_and_vary_values_in_one_line(tmp_path, capsys, o
     message = capsys.readouterr().err
     assert message.count("\n") == 1 and re.search(expected, message), message
     assert not out.exists()
+
+
+def test_rules_the_renderer_relies_on_are_checked_by_the_schema(forearm_data):
+    data = read_scene_data("chen2013-forearm-acf")
+    del data["leds"][1]["polarizer_deg"]
+    with pytest.raises(SceneError, match=r"leds\[1\]\.polarizer_deg: give a polariser on every LED array or on none"):
+        Scene.from_data(data)
+    data = read_scene_data("chen2013-forearm-acf")
+    data["stereo_pairs"][0].update(center_mm=[9990.0, 0.0, 249.0], look_at_mm=[9990.0, 0.0, 0.0])  # right camera: 10025
+    with pytest.raises(SceneError, match=r"stereo_pairs\[0\]\.center_mm: the pair's cameras are not valid cameras: "
+                                         r"position_mm: each coordinate must be in \[-10000, 10000\] mm"):
+        Scene.from_data(data)
+    forearm_data["site"]["length_mm"] = 300.0
+    forearm_data["veins"][0].update(points=[[24.0, -140.0, 5.0], [24.0, 140.0, 5.0]], step_mm=0.05)
+    with pytest.raises(SceneError, match=r"veins\[0\]\.step_mm: a 280\.0 mm centreline sampled every 0\.05 mm needs "
+                                         r"5601 samples"):
+        Scene.from_data(forearm_data)
+    forearm_data["veins"][0]["step_mm"] = 0.2
+    assert len(Scene.from_data(forearm_data).geometry().veins[0].points_mm) == 1401
