@@ -6,7 +6,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from materials import demographics, optical_properties, spectra, tissue
+from materials import optical_properties, spectra, tissue
 from materials.demographics import FatThicknessModel, melanin_fraction, subcutaneous_fat_thickness_mm
 
 
@@ -20,8 +20,11 @@ def test_epidermal_absorption_increases_monotonically_with_fitzpatrick_type(wave
     assert np.all(np.diff(mua) > 0)
 
 
-def test_melanin_mapping_reproduces_in_vivo_epidermal_absorption_at_694_nm():
-    # UC Irvine reflectance study (abstract): 3-12 cm^-1 for Caucasian and Asian skin, ~25 cm^-1 African.
+def test_melanin_mapping_reproduces_its_694_nm_anchors():
+    """Derivation check, not independent physics: types I, IV and VI were pinned to the UC Irvine
+    in vivo epidermal melanin μa at 694 nm (3–12 cm⁻¹ Caucasian and Asian, ~25 cm⁻¹ African);
+    this catches a changed melanin spectrum or table that would move the mapping off its anchors.
+    The independent comparison is test_melanin_mapping_separates_skin_groups_at_least_as_tseng_2011."""
     melanin_mua_mm = [melanin_fraction(t) * spectra.eumelanosome_mua_mm(694.0) for t in range(1, 7)]
     assert all(0.3 * 0.99 <= mua <= 1.2 * 1.01 for mua in melanin_mua_mm[:4])
     assert melanin_mua_mm[5] == pytest.approx(2.5, rel=0.05)
@@ -31,7 +34,28 @@ def test_694_nm_check_fails_when_the_melanin_table_is_perturbed(perturb_table):
     perturb_table("melanin_extinction_sarna_swartz", "ext_cm-1_per_mg_per_mL", 1.5,
                   rows=lambda table: np.asarray(table["wavelength_nm"]) > 600.0)
     with pytest.raises(AssertionError):
-        test_melanin_mapping_reproduces_in_vivo_epidermal_absorption_at_694_nm()
+        test_melanin_mapping_reproduces_its_694_nm_anchors()
+
+
+#: Tseng et al. 2011 (via Jacques 2013, Phys Med Biol 58:R37, Table 3 rows 11, 13, 14): melanosome
+#: volume fraction fitted over 600–1000 nm, averaged over a 60 µm epidermis, per Fitzpatrick group.
+#: Not used to derive the mapping. The authors' V–VI value "looks low", so its ratios to I–II are
+#: lower bounds for a mapping of typical skin.
+TSENG_2011_M = {(1, 2): 0.0087, (3, 4): 0.0115, (5, 6): 0.0165}
+
+
+def test_melanin_mapping_separates_skin_groups_at_least_as_tseng_2011():
+    """Independent of the 694 nm anchors: the mapping's mean melanin of types III–IV and V–VI over
+    that of types I–II is at least Tseng's in vivo ratio (1.32 and 1.90), and its groups are ordered.
+    (The mapping's absolute fractions are 3–8× Tseng's 60 µm averages.)
+
+    Guards against a mapping flattened towards one value (e.g. every type given type II's
+    fraction), which the anchor test alone would report only at types I, IV and VI."""
+    group = {key: np.mean([melanin_fraction(t) for t in key]) for key in TSENG_2011_M}
+    light = TSENG_2011_M[(1, 2)]
+    for key in ((3, 4), (5, 6)):
+        assert group[key] / group[(1, 2)] >= TSENG_2011_M[key] / light, (key, group)
+    assert group[(1, 2)] < group[(3, 4)] < group[(5, 6)]
 
 
 @pytest.mark.parametrize("roman, number", [("I", 1), ("iv", 4), (" VI ", 6)])
@@ -55,6 +79,9 @@ def test_melanin_mapping_is_a_parameter_and_must_be_monotone():
 
 
 def test_forearm_fat_grows_with_bmi_within_published_ranges():
+    """Against published numbers the model was not fitted to: Störchle 2017's per-site range over
+    BMI 18.6–40.3 and Park 2023's antecubital vein depth. (The model's own line and its 1–20 mm
+    clip are an ASSUMPTION, checked as such in test_fat_model_clips_at_its_documented_limits.)"""
     bmi = np.arange(10.0, 80.5, 0.5)
     thickness = np.array([subcutaneous_fat_thickness_mm(b) for b in bmi])
     assert np.all(np.diff(thickness) >= 0) and thickness[-1] > thickness[0]
@@ -63,8 +90,15 @@ def test_forearm_fat_grows_with_bmi_within_published_ranges():
         assert 1.5 <= subcutaneous_fat_thickness_mm(b) <= 30.6
     # Park 2023: antecubital veins lie 4.81 mm deep, inside the fat under ~1.5 mm of skin.
     assert 1.5 + subcutaneous_fat_thickness_mm(25.0) > 4.81
-    model = demographics.FAT_THICKNESS_MODELS["forearm"]
-    assert thickness.min() == model.min_mm and thickness.max() == model.max_mm
+
+
+def test_fat_model_clips_at_its_documented_limits():
+    """Regression of the documented assumption (materials.demographics): 2 mm at BMI 18.5, 12 mm at
+    BMI 40, linear between, clipped to 1–20 mm. Not a physics check: no published BMI → forearm
+    fat regression exists (data/SOURCES.md, bmi_subcutaneous_fat)."""
+    assert subcutaneous_fat_thickness_mm(18.5) == pytest.approx(2.0)
+    assert subcutaneous_fat_thickness_mm(40.0) == pytest.approx(12.0)
+    assert subcutaneous_fat_thickness_mm(10.0) == 1.0 and subcutaneous_fat_thickness_mm(80.0) == 20.0
 
 
 def test_fat_model_is_a_parameter():
