@@ -10,6 +10,8 @@
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -29,12 +31,16 @@ def fresnel_reflectance(cos_i: np.ndarray, n1, n2) -> tuple[np.ndarray, np.ndarr
     return r, cos_t
 
 
-def hemispherical_transmittance(n1: float, n2: float, nodes: int = 128) -> float:
-    """T̄ = 2∫₀¹ (1 − R(μ)) μ dμ for light arriving from index n1 onto index n2."""
+def hemispherical_transmittance(n1: float, n2: float, nodes: int = 64) -> float:
+    """T̄ = 2∫ (1 − R(μ)) μ dμ for light arriving from index n1 onto index n2, over μ from the critical
+    cosine μc (0 without total internal reflection) to 1. 1 − R grows as √(μ − μc) above μc, so the
+    Gauss–Legendre rule runs in t with μ = μc + (1 − μc) t², where the integrand is smooth."""
+    mu_c = math.sqrt(1 - (n2 / n1) ** 2) if n1 > n2 else 0.0
     x, wts = np.polynomial.legendre.leggauss(nodes)
-    mu = 0.5 * (x + 1.0)
+    t = 0.5 * (x + 1.0)
+    mu = mu_c + (1 - mu_c) * t * t
     r, _ = fresnel_reflectance(mu, n1, n2)
-    return float(np.sum(0.5 * wts * 2.0 * (1.0 - r) * mu))
+    return float(np.sum(0.5 * wts * 2.0 * (1.0 - r) * mu * 2 * (1 - mu_c) * t))
 
 
 def hg_cosine(g: np.ndarray, xi: np.ndarray) -> np.ndarray:
