@@ -49,8 +49,9 @@ def test_melanin_mapping_separates_skin_groups_at_least_as_tseng_2011():
     that of types I–II is at least Tseng's in vivo ratio (1.32 and 1.90), and its groups are ordered.
     (The mapping's absolute fractions are 3–8× Tseng's 60 µm averages.)
 
-    Guards against a mapping flattened towards one value (e.g. every type given type II's
-    fraction), which the anchor test alone would report only at types I, IV and VI."""
+    Guards against (issue 16) a mapping flattened over the light types while staying inside the
+    anchors' 3–12 cm⁻¹ band and strictly increasing: `1: 0.019, 2: 0.037, 3: 0.056` → `1: 0.070,
+    2: 0.071, 3: 0.072` passes every other test here."""
     group = {key: np.mean([melanin_fraction(t) for t in key]) for key in TSENG_2011_M}
     light = TSENG_2011_M[(1, 2)]
     for key in ((3, 4), (5, 6)):
