@@ -10,7 +10,9 @@ of the score, killed + timeout over the non-equivalent mutants.
 
 Results go to results/mutation.json (every mutant, with the diff of each survivor) and
 results/mutation.md; a rerun keeps the mutants already run (`--fresh` drops
-them; a module whose source or mapped test files changed is run again). `--sample N --seed S` runs a seeded random subset per module; `--budget-s` stops starting
+them). A mutant is run again when its module's source changed; when only the mapped tests changed,
+killed and timed-out mutants keep their outcome if every old test id is still mapped (tests are
+assumed to be strengthened, not weakened) and the survivors are run again. `--sample N --seed S` runs a seeded random subset per module; `--budget-s` stops starting
 mutants after that many seconds, leaving the rest `pending`.
 """
 from __future__ import annotations
@@ -163,12 +165,22 @@ class _Trees:
             self._free.append(path)
 
 
-def inputs_sha256(tree: Path, module: str, tests: list[str]) -> str:
-    """Hash of the module's source and of every mapped test file (a changed one invalidates old outcomes)."""
+def files_sha256(tree: Path, paths: list[str]) -> str:
+    """Hash of the named files' paths and contents."""
     digest = hashlib.sha256()
-    for path in [module, *sorted({t.split("::")[0] for t in tests})]:
+    for path in paths:
         digest.update(path.encode() + b"\0" + (tree / path).read_bytes())
     return digest.hexdigest()
+
+
+def reusable(before: dict, module_sha: str, tests_sha: str, tests: list[str]) -> dict[str, dict]:
+    """Outcomes of an earlier run that still hold (see the module docstring), by mutant key."""
+    if before.get("module_sha256") != module_sha:
+        return {}
+    same_tests = before.get("tests_sha256") == tests_sha and before.get("tests") == tests
+    extended = set(before.get("tests", [])) <= set(tests)
+    return {m["key"]: m for m in before.get("mutants", [])
+            if m["outcome"] != "pending" and (same_tests or (extended and m["outcome"] in ("killed", "timeout")))}
 
 
 def _run_mutant(trees: _Trees, mutant: Mutant, tests: list[str], timeout_s: float) -> Mutant:
@@ -254,10 +266,9 @@ def main(argv: list[str] | None = None) -> int:
                  "modules": {m: e for m, e in previous.get("modules", {}).items() if m not in modules}}
         for module in modules:
             tests = config["modules"][module]["tests"]
-            sha = inputs_sha256(trees.paths[0], module, tests)
-            before = previous.get("modules", {}).get(module, {})
-            done = {m["key"]: m for m in before.get("mutants", []) if m["outcome"] != "pending"
-                    and before.get("inputs_sha256") == sha and before.get("tests") == tests}
+            module_sha = files_sha256(trees.paths[0], [module])
+            tests_sha = files_sha256(trees.paths[0], sorted({t.split("::")[0] for t in tests}))
+            done = reusable(previous.get("modules", {}).get(module, {}), module_sha, tests_sha, tests)
             status, baseline_s, failed = run_tests(trees.paths[0], tests, timeout_s=1800)
             if status != "passed":
                 raise RuntimeError(f"{module}: the mapped tests fail without a mutant ({failed})")
@@ -276,8 +287,8 @@ def main(argv: list[str] | None = None) -> int:
                     todo.append(mutant)
             print(f"{module}: {len(mutants)} mutants, {len(todo)} to run, tests {baseline_s:.0f} s unmutated, "
                   f"timeout {timeout_s:.0f} s", flush=True)
-            entry = {"tests": tests, "inputs_sha256": sha, "commit": trees.commit, "baseline_s": baseline_s,
-                     "timeout_s": timeout_s}
+            entry = {"tests": tests, "module_sha256": module_sha, "tests_sha256": tests_sha, "commit": trees.commit,
+                     "baseline_s": baseline_s, "timeout_s": timeout_s}
             state["modules"][module] = entry
 
             def record() -> None:
