@@ -48,11 +48,11 @@ _NUMBER_TEXTS = ("nan", "inf", "-inf", "1e308", "-1e308", "1e999", "1e30", "0", 
 
 @dataclass(frozen=True)
 class Target:
-    """One input schema: its name, base data, how a mutant is drawn from an rng, and the validator.
-    `scene_of` gives the `scenes.Scene` to render from a validated result (None: nothing to render)."""
+    """One input schema: its name, how a mutant is drawn from an rng (a description and the data),
+    and the validator. `scene_of` gives the `scenes.Scene` to render from a validated result (None:
+    nothing to render); `dump` the plain data checked by `scenes.fuzz.absurd_values`."""
 
     name: str
-    base: Any
     draw: Callable[[np.random.Generator], tuple[str, Any]]
     validate: Callable[[Any], Any]
     scene_of: Callable[[Any], Any] | None = None
@@ -78,8 +78,8 @@ def _model_dump(result: Any) -> Any:
 
 
 def _scene_target(preset: str) -> Target:
-    return Target(f"scene:{preset}", read_scene_data(preset), _mutating(read_scene_data(preset)),
-                  scenes.Scene.from_data, scene_of=lambda s: s, dump=_model_dump)
+    return Target(f"scene:{preset}", _mutating(read_scene_data(preset)), scenes.Scene.from_data,
+                  scene_of=lambda s: s, dump=_model_dump)
 
 
 def _set_target(preset: str) -> Target:
@@ -91,7 +91,7 @@ def _set_target(preset: str) -> Target:
         path, value = _pick(rng, paths), copy.deepcopy(_pick(rng, fuzz.HOSTILE_VALUES))
         return f"--set {path}={value!r}", {path: value}
 
-    return Target(f"set:{preset}", None, draw, lambda paths: scene.with_overrides(paths=paths),
+    return Target(f"set:{preset}", draw, lambda paths: scene.with_overrides(paths=paths),
                   scene_of=lambda s: s, dump=_model_dump)
 
 
@@ -112,7 +112,7 @@ def _vary_target(preset: str) -> Target:
         ranges = vary.parse_vary(text)
         return scene.with_overrides(**vary.draw(ranges, np.random.default_rng(seed)))
 
-    return Target(f"vary:{preset}", None, draw, validate, scene_of=lambda s: s, dump=_model_dump)
+    return Target(f"vary:{preset}", draw, validate, scene_of=lambda s: s, dump=_model_dump)
 
 
 def _param_target() -> Target:
@@ -131,7 +131,7 @@ def _param_target() -> Target:
         parameter, values = parameters.parse_param(text)
         return [parameters.StudySetting().replace(**{parameter.field: v}).record() for v in values]
 
-    return Target("param", None, draw, validate)
+    return Target("param", draw, validate)
 
 
 def _device_target(preset: str) -> Target:
@@ -144,7 +144,7 @@ def _device_target(preset: str) -> Target:
         device = config.config_from_data(data, path.parent, label=path.name)
         return device, device.load_scene()
 
-    return Target(f"device:{preset}", base, _mutating(base), validate, scene_of=lambda r: r[1],
+    return Target(f"device:{preset}", _mutating(base), validate, scene_of=lambda r: r[1],
                   dump=lambda r: [r[0].model_dump(exclude={"base_dir"}), r[1].model_dump()])
 
 
@@ -160,7 +160,7 @@ def _fault_target() -> Target:
         {"kind": "led_over_temperature", "at_s": 3.5, "rise_c": 60.0},
         {"kind": "arm_move", "at_s": 4.0, "offset_mm": [1.5, 0.0, 0.0]},
     ]
-    return Target("faults", base, _mutating(base), faults_from_data, dump=_model_dump)
+    return Target("faults", _mutating(base), faults_from_data, dump=_model_dump)
 
 
 def _sensor_target(name: str) -> Target:
@@ -169,7 +169,7 @@ def _sensor_target(name: str) -> Target:
     from render.sensors import config
 
     base = yaml.safe_load(resources.files(config.__package__).joinpath(f"{name}.yaml").read_text())
-    return Target(f"sensor:{name}", base, _mutating(base), config.sensor_from_mapping, dump=_model_dump)
+    return Target(f"sensor:{name}", _mutating(base), config.sensor_from_mapping, dump=_model_dump)
 
 
 def targets() -> list[Target]:
