@@ -25,6 +25,7 @@ import io
 import json
 import os
 import random
+import re
 import subprocess
 import sys
 import tarfile
@@ -52,7 +53,7 @@ class Mutant:
     occurrence: int
     line: int
     col: int
-    outcome: str = "pending"  # killed | survived | timeout | equivalent | pending
+    outcome: str = "pending"  # killed | survived | timeout | equivalent | skipped | pending
     seconds: float = 0.0
     failed_test: str = ""
     diff: str = ""
@@ -79,17 +80,24 @@ def load_equivalent(path: Path = HERE / "equivalent.toml") -> dict[tuple[str, in
             for e in data.get("equivalent", [])}
 
 
-def enumerate_mutants(module: str, operators: list[str], root: Path) -> list[Mutant]:
-    """Every mutant cosmic-ray's `operators` make in `module` (a path under `root`)."""
+def enumerate_mutants(module: str, operators: list[str], root: Path, skip_lines: list[str] = ()) -> list[Mutant]:
+    """Every mutant cosmic-ray's `operators` make in `module` (a path under `root`); those on a
+    line that matches a `skip_lines` regular expression are marked `skipped`."""
     from cosmic_ray.ast import ast_nodes, get_ast_from_path
     from cosmic_ray.plugins import get_operator
 
+    source_lines = (root / module).read_text().splitlines()
+    patterns = [re.compile(p) for p in skip_lines]
     tree = get_ast_from_path(root / module)
     out = []
     for name in operators:
         operator = get_operator(name)()
         positions = [start for node in ast_nodes(tree) for start, _ in operator.mutation_positions(node)]
-        out += [Mutant(module, name, k, line, col) for k, (line, col) in enumerate(positions)]
+        for k, (line, col) in enumerate(positions):
+            mutant = Mutant(module, name, k, line, col)
+            if any(p.search(source_lines[line - 1]) for p in patterns):
+                mutant.outcome, mutant.reason = "skipped", "input-validation bound (skip_lines)"
+            out.append(mutant)
     return out
 
 
@@ -205,7 +213,7 @@ def _run_mutant(trees: _Trees, mutant: Mutant, tests: list[str], timeout_s: floa
 
 def _summary(mutants: list[Mutant]) -> dict[str, int | float | None]:
     count = {k: sum(m.outcome == k for m in mutants) for k in ("killed", "survived", "timeout", "equivalent",
-                                                                "pending")}
+                                                                "skipped", "pending")}
     scored = count["killed"] + count["timeout"] + count["survived"]
     count["total"] = len(mutants)
     count["score"] = (count["killed"] + count["timeout"]) / scored if scored else None
@@ -219,15 +227,15 @@ def write_results(state: dict) -> None:
              f"`python -m benchmark.mutation` (cosmic-ray {state['cosmic_ray']}, {len(state['operators'])} operators, "
              f"see benchmark/mutation/config.toml), commit `{state['commit'][:10]}`, "
              f"{state['jobs']} job(s). Score = (killed + timeout) / (killed + timeout + survived); "
-             "equivalent mutants (benchmark/mutation/equivalent.toml) are left out; pending ones were not run "
-             "(sampled out or over the time budget).", "",
-             "| module | mutants | killed | timeout | survived | equivalent | pending | score | tests |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "equivalent mutants (benchmark/mutation/equivalent.toml) and skipped ones (input-validation bounds, "
+             "`skip_lines`) are left out; pending ones were not run (sampled out or over the time budget).", "",
+             "| module | mutants | killed | timeout | survived | equivalent | skipped | pending | score | tests |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for module, entry in state["modules"].items():
         c = entry["summary"]
         score = "—" if c["score"] is None else f"{100 * c['score']:.1f} %"
         lines.append(f"| `{module}` | {c['total']} | {c['killed']} | {c['timeout']} | {c['survived']} | "
-                     f"{c['equivalent']} | {c['pending']} | {score} | {len(entry['tests'])} |")
+                     f"{c['equivalent']} | {c.get('skipped', 0)} | {c['pending']} | {score} | {len(entry['tests'])} |")
     for module, entry in state["modules"].items():
         survivors = [m for m in entry["mutants"] if m["outcome"] in ("survived", "equivalent")]
         if not survivors:
@@ -273,12 +281,14 @@ def main(argv: list[str] | None = None) -> int:
             if status != "passed":
                 raise RuntimeError(f"{module}: the mapped tests fail without a mutant ({failed})")
             timeout_s = max(config["min_timeout_s"], config["timeout_factor"] * baseline_s)
-            mutants = enumerate_mutants(module, config["operators"], trees.paths[0])
+            mutants = enumerate_mutants(module, config["operators"], trees.paths[0], config.get("skip_lines", []))
             chosen = set(range(len(mutants)))
             if args.sample is not None and args.sample < len(mutants):
                 chosen = set(random.Random(args.seed).sample(range(len(mutants)), args.sample))
             todo = []
             for k, mutant in enumerate(mutants):
+                if mutant.outcome == "skipped":
+                    continue
                 if mutant.key in done:
                     mutants[k] = Mutant(**{f: done[mutant.key][f] for f in Mutant.__dataclass_fields__})
                     if mutants[k].outcome == "equivalent":

@@ -29,3 +29,15 @@ def test_pattern_seed_leaves_room_for_the_right_camera(emva):
     assert EmvaParameters(**{**base, "pattern_seed": 2**63 - 2}).pattern_seed == 2**63 - 2
     with pytest.raises(ValueError, match="pattern_seed"):
         EmvaParameters(**{**base, "pattern_seed": 2**63 - 1})
+
+
+def test_offset_must_stay_below_the_largest_digital_number_and_equal_ranges_are_allowed(emva):
+    """offset_dn = 2^bits − 1 leaves no signal range and is refused (2^bits − 2 is allowed); a
+    fixed exposure or gain (min = max) is a valid range."""
+    base = emva.model_dump()
+    top = (1 << emva.bit_depth) - 1
+    assert EmvaParameters(**{**base, "offset_dn": top - 1}).offset_dn == top - 1
+    with pytest.raises(ValueError, match="offset_dn: must be < 2"):
+        EmvaParameters(**{**base, "offset_dn": top})
+    fixed = EmvaParameters(**{**base, "exposure_max_s": emva.exposure_min_s, "gain_max": emva.gain_min})
+    fixed.check_exposure(emva.exposure_min_s, emva.gain_min)
