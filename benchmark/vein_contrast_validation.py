@@ -16,6 +16,8 @@ Agreement: |C_veinbench,fast − C_independent,fast| ≤ max(3σ, 0.1 C_independ
 standard errors combined. Standard errors: the spread of independent batches (independent code) and
 of renders with different seeds (veinbench).
 
+The first case is also run in full anisotropy (no similarity relation) in both codes.
+
 Run: `python -m benchmark.vein_contrast_validation [--packets 1000000] [--spp 2048] [--exact-spp 2048]`;
 writes results/vein_contrast_validation.{md,json}.
 """
@@ -39,6 +41,8 @@ RESULTS = Path(__file__).resolve().parent.parent / "results"
 #: (band nm, vein axis depth mm, vein radius mm): top of the vein at 1.0, 1.5 and 3.0 mm.
 CASES = ((940.0, 2.0, 1.0), (940.0, 3.0, 1.5), (940.0, 4.0, 1.0),
          (1300.0, 2.0, 1.0), (1300.0, 3.0, 1.5), (1300.0, 4.0, 1.0))
+#: Case rendered again in full anisotropy (no similarity relation) in both codes.
+FULL_G_CASES = (CASES[0],)
 RELATIVE_TOLERANCE = 0.10
 SUMMARY = ("Flat forearm-like patch (Fitzpatrick II, BMI 30, 0.9 mm dermis), one straight vein along y, one distant "
            "diode straight above (near-uniform light at normal incidence), cameras on the normal; the axis contrast "
@@ -66,8 +70,22 @@ def veinbench_contrast(scene, band_nm: float, spp: int, repeats: int, seed: int)
     ratio = axis.mean() / far.mean()
     se = ratio * math.hypot(axis.std(ddof=1) / math.sqrt(repeats) / axis.mean(),
                             far.std(ddof=1) / math.sqrt(repeats) / far.mean())
-    return {"contrast": 1 - ratio, "se": se, "spp": spp, "repeats": repeats, "seeds": [seed, seed + repeats - 1],
-            "seconds": seconds}
+    return {"contrast": 1 - ratio, "se": se, "far_radiance_w_m2_sr": float(far.mean()),
+            "far_radiance_se": float(far.std(ddof=1) / math.sqrt(repeats)), "spp": spp, "repeats": repeats,
+            "seeds": [seed, seed + repeats - 1], "seconds": seconds}
+
+
+def far_irradiance_w_m2(scene) -> float:
+    """Irradiance (W/m²) of the scene's diodes at the centre of the `far` camera's view."""
+    x = np.array([scene.cameras[1].position_mm[0], 0.0, 0.0])
+    total = 0.0
+    for led in scene.leds:
+        m = math.log(0.5) / math.log(math.cos(math.radians(led.half_angle_deg)))
+        for p, d in zip(led.diode_positions_mm(), led.diode_directions()):
+            to = np.asarray(p) - x
+            dist = float(np.linalg.norm(to))
+            total += led.radiant_intensity_mW_sr * 1e-3 * max(float(-(to / dist) @ d), 0) ** m * to[2] / dist / dist ** 2
+    return total * 1e6
 
 
 def agreement(a: float, a_se: float, b: float, b_se: float) -> dict:
@@ -77,19 +95,25 @@ def agreement(a: float, a_se: float, b: float, b_se: float) -> dict:
     return {"difference": diff, "difference_se": se, "tolerance": tol, "agrees": abs(diff) <= tol}
 
 
-def run_case(band: float, depth: float, radius: float, args, seed: int, advance) -> dict:
-    row = {"band_nm": band, "centre_depth_mm": depth, "radius_mm": radius, "top_depth_mm": depth - radius}
+def run_case(band: float, depth: float, radius: float, packets: int, spp: int, exact_spp: int, repeats: int,
+             seed: int, advance, similarity: bool = True) -> dict:
+    """Both codes, both surface models, on one case; `advance(n)` reports progress."""
+    row = {"band_nm": band, "centre_depth_mm": depth, "radius_mm": radius, "top_depth_mm": depth - radius,
+           "similarity": similarity}
     for model in ("fast", "smooth"):
-        scene = uniform_light_scene(depth, radius, band)
-        res = reference_contrast(scene, band, model, args.packets, seed=seed + (0 if model == "fast" else 1),
-                                 progress=advance)
+        scene = uniform_light_scene(depth, radius, band, similarity=similarity)
+        res = reference_contrast(scene, band, model, packets, seed=seed + (0 if model == "fast" else 1),
+                                 similarity=similarity, progress=advance)
         row[f"independent_{model}"] = {"contrast": float(res.contrast[0]), "se": float(res.contrast_se[0]),
+                                       "far_radiance_per_irradiance": float(res.far_radiance[0]),
+                                       "far_radiance_se": float(res.far_radiance_se[0]),
                                        "packets": res.packets, "seed": seed + (0 if model == "fast" else 1),
                                        "seconds": res.seconds, "interactions": res.interactions}
-    for interface, spp in (("fast", args.spp), ("exact", args.exact_spp)):
-        scene = uniform_light_scene(depth, radius, band, interface=interface)
-        row[f"veinbench_{interface}"] = veinbench_contrast(scene, band, spp, args.repeats, seed=seed + 10)
-        advance(args.repeats)
+    for interface, n_spp in (("fast", spp), ("exact", exact_spp)):
+        scene = uniform_light_scene(depth, radius, band, interface=interface, similarity=similarity)
+        row[f"veinbench_{interface}"] = vb = veinbench_contrast(scene, band, n_spp, repeats, seed=seed + 10)
+        vb["far_radiance_per_irradiance"] = vb["far_radiance_w_m2_sr"] / far_irradiance_w_m2(scene)
+        advance(repeats)
     ind_f, ind_s = row["independent_fast"], row["independent_smooth"]
     vb_f, vb_e = row["veinbench_fast"], row["veinbench_exact"]
     row["fast_vs_independent_fast"] = agreement(vb_f["contrast"], vb_f["se"], ind_f["contrast"], ind_f["se"])
@@ -97,6 +121,12 @@ def run_case(band: float, depth: float, radius: float, args, seed: int, advance)
     row["entry_model_difference"] = {  # independent smooth − independent fast: what the fast model misses
         "difference": ind_s["contrast"] - ind_f["contrast"], "se": math.hypot(ind_s["se"], ind_f["se"]),
         "relative": ind_s["contrast"] / ind_f["contrast"] - 1}
+    fast_ratio = vb_f["far_radiance_per_irradiance"] / ind_f["far_radiance_per_irradiance"]
+    row["far_radiance_ratio"] = {  # absolute radiometry far from the vein, veinbench / independent
+        "fast": fast_ratio,
+        "fast_se": fast_ratio * math.hypot(vb_f["far_radiance_se"] / vb_f["far_radiance_w_m2_sr"],
+                                           ind_f["far_radiance_se"] / ind_f["far_radiance_per_irradiance"]),
+        "exact_over_smooth": vb_e["far_radiance_per_irradiance"] / ind_s["far_radiance_per_irradiance"]}
     return row
 
 
@@ -104,14 +134,8 @@ def _pct(v: float, se: float) -> str:
     return f"{100 * v:.1f} ± {100 * se:.1f}"
 
 
-def report(rows: list[dict], args, seconds: float) -> str:
-    lines = ["# Vein contrast: veinbench images vs an independent Monte Carlo", "",
-             SUMMARY, "",
-             f"Command: `python -m benchmark.vein_contrast_validation --packets {args.packets} --spp {args.spp} "
-             f"--exact-spp {args.exact_spp} --repeats {args.repeats} --seed {args.seed}`; code `{code_version()}`; "
-             f"{seconds / 60:.0f} min, load average {os.getloadavg()[0]:.1f}.", "",
-             "Axis contrast C = 1 − I_axis/I_far in %, ± one standard error:", "",
-             "| band nm | vein top / axis / radius mm | independent fast | independent smooth (truth) | veinbench fast | "
+def _table(rows: list[dict]) -> list[str]:
+    lines = ["| band nm | vein top / axis / radius mm | independent fast | independent smooth (truth) | veinbench fast | "
              "veinbench exact (GGX α 0.3) | fast: vb − ind (tol) | exact − smooth (tol) | smooth − fast |",
              "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -126,6 +150,42 @@ def report(rows: list[dict], args, seconds: float) -> str:
             f"{100 * f['difference']:+.1f} ({100 * f['tolerance']:.1f}) {mark(f)} | "
             f"{100 * e['difference']:+.1f} ({100 * e['tolerance']:.1f}) {mark(e)} | "
             f"{100 * d['difference']:+.1f} ± {100 * d['se']:.1f} ({100 * d['relative']:+.0f} %) |")
+    return lines
+
+
+def report(rows: list[dict], full_g: list[dict], args, seconds: float) -> str:
+    ok = all(r["fast_vs_independent_fast"]["agrees"] for r in rows + full_g)
+    rel = [r["entry_model_difference"]["relative"] for r in rows if r["independent_fast"]["contrast"] > 0.05]
+    ratio = [r["far_radiance_ratio"]["fast"] for r in rows]
+    ratio_se = max(r["far_radiance_ratio"]["fast_se"] for r in rows)
+    ratio_exact = [r["far_radiance_ratio"]["exact_over_smooth"] for r in rows]
+    exact_ok = sum(r["exact_vs_independent_smooth"]["agrees"] for r in rows)
+    cost = float(np.median([(r["veinbench_exact"]["se"] / r["veinbench_fast"]["se"]) ** 2 for r in rows]))
+    lines = ["# Vein contrast: veinbench images vs an independent Monte Carlo", "", SUMMARY, "",
+             f"Command: `python -m benchmark.vein_contrast_validation --packets {args.packets} --spp {args.spp} "
+             f"--exact-spp {args.exact_spp} --repeats {args.repeats} --seed {args.seed}` (full anisotropy: "
+             f"--full-g-packets {args.full_g_packets} --full-g-spp {args.full_g_spp}); code `{code_version()}`; "
+             f"{seconds / 60:.0f} min, load average {os.getloadavg()[0]:.1f}.", "",
+             "Axis contrast C = 1 − I_axis/I_far in %, ± one standard error, similarity relation in both codes:", "",
+             *_table(rows), "",
+             "The same in full anisotropy (HG g of each tissue, no similarity relation) in both codes:", "",
+             *_table(full_g), "",
+             f"**Agreement**: veinbench's `fast` images reproduce the independent fast-model contrast in "
+             f"{'every' if ok else 'NOT every'} case within max(3σ, 10 %). Far from the vein the absolute radiance per "
+             f"unit irradiance agrees too: veinbench fast / independent fast = {min(ratio):.3f}–{max(ratio):.3f} (each ± ≤ {ratio_se:.3f}); "
+             f"veinbench exact (rough) / independent smooth = {min(ratio_exact):.3f}–{max(ratio_exact):.3f}.", "",
+             f"**Entry model** (independent smooth − independent fast): the fast interface's Fresnel-weighted "
+             f"diffuse entry under-states the vein contrast of a smooth surface under collimated light by "
+             f"{100 * min(rel):.0f}–{100 * max(rel):.0f} % of the contrast wherever C > 5 % (plausibly because a "
+             f"collimated beam enters straight down and its first scatterings lie deeper, nearer the vein, than "
+             f"those of diffusely entering light); veinbench's `exact` "
+             f"interface (GGX α 0.3) agrees with the smooth surface within max(3σ, 10 %) in {exact_ok} of "
+             f"{len(rows)} cases.", "",
+             "**Which to pick**: `fast` for detector benchmarks, datasets and comparisons between designs, where "
+             "contrast enters through its ranking and a near-constant scale factor; `exact` where the absolute vein "
+             "contrast under collimated or directional light is the result (contrast studies against measurements, "
+             f"detection thresholds in absolute contrast), at ~{cost:.0f}× the samples per pixel of `fast` for the "
+             "same contrast noise (measured here)."]
     return "\n".join(lines) + "\n"
 
 
@@ -137,6 +197,8 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=6, help="veinbench renders (seeds) per camera")
     parser.add_argument("--seed", type=int, default=2026)
     parser.add_argument("--cases", type=int, nargs="*", help="indices into CASES (default: all)")
+    parser.add_argument("--full-g-packets", type=int, default=1_000_000, help="independent packets, full-g case")
+    parser.add_argument("--full-g-spp", type=int, default=1024, help="veinbench samples per pixel, full-g case")
     args = parser.parse_args(argv)
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -145,18 +207,24 @@ def main(argv=None) -> int:
     rows = []
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                   TimeElapsedColumn()) as bar:
-        task = bar.add_task("vein contrast", total=len(chosen) * (2 * 10 + 2 * args.repeats))
+        task = bar.add_task("vein contrast", total=(len(chosen) + len(FULL_G_CASES)) * (2 * 10 + 2 * args.repeats))
+        advance = lambda n=1: bar.advance(task, n)  # noqa: E731
         for k, (band, depth, radius) in enumerate(chosen):
             bar.update(task, description=f"{band:g} nm, axis {depth:g} mm")
-            rows.append(run_case(band, depth, radius, args, args.seed + 100 * k,
-                                 lambda n=1: bar.advance(task, n)))
+            rows.append(run_case(band, depth, radius, args.packets, args.spp, args.exact_spp, args.repeats,
+                                 args.seed + 100 * k, advance))
+        full_g = []
+        for k, (band, depth, radius) in enumerate(FULL_G_CASES):
+            bar.update(task, description=f"{band:g} nm, axis {depth:g} mm, full g")
+            full_g.append(run_case(band, depth, radius, args.full_g_packets, args.full_g_spp, args.full_g_spp,
+                                   args.repeats, args.seed + 1000 + 100 * k, advance, similarity=False))
     seconds = time.perf_counter() - start
-    text = report(rows, args, seconds)
+    text = report(rows, full_g, args, seconds)
     RESULTS.mkdir(exist_ok=True)
     write_text(RESULTS / "vein_contrast_validation.md", text)
     write_json(RESULTS / "vein_contrast_validation.json", {
         "command": "python -m benchmark.vein_contrast_validation", "arguments": vars(args),
-        "code_version": code_version(), "seconds": seconds, "cases": rows})
+        "code_version": code_version(), "seconds": seconds, "cases": rows, "full_g_cases": full_g})
     print(text)
     return 0
 
