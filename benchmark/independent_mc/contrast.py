@@ -12,6 +12,7 @@ Standard errors from the spread of independent batches (seeds spawned from one r
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,8 +58,6 @@ def vein_contrast(medium: LayeredMedium, surface, packets: int, seed: int, batch
     """Axis contrast of `medium`'s cylinder seen through `surface` (see the module docstring), from
     `packets` packets in `batches` batches across the vein and `far_packets` (default packets/4)
     in the layers alone; `nee_up`: the walk's vertical next-event estimation (smooth surface)."""
-    import time
-
     if medium.cylinder is None:
         raise ValueError("medium.cylinder: the vein contrast needs a cylinder")
     start = time.perf_counter()

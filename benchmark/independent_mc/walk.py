@@ -7,7 +7,8 @@ with probability μa/μt (analog absorption) or scattered by Henyey–Greenstein
 regions the packet is reflected or refracted stochastically with the Fresnel reflectance (`optics`);
 at the skin surface the surface model scores its expected exit and the packet goes on reflected
 with the model's reflection probability; through the bottom of a finite stack its Fresnel
-transmittance is scored as transmission.
+transmittance is scored as transmission. Packets that reach `max_events` scatterings stop and
+their weight is reported as truncated. Every random number comes from the caller's generator.
 
 `nee_up=True` adds next-event estimation of the radiance leaving straight up (along +z) for a
 smooth surface: at every scattering event at depth z in layer k, the packet scores
@@ -17,9 +18,9 @@ of the collision reaching the air along the vertical through the planar boundari
 transmittance, 1/n_k² the solid-angle compression dΩ_air/dΩ_k = n_k² of a normal ray). Events whose
 vertical meets the cylinder score nothing there; the light that reaches the surface through the
 cylinder, or after any reflection since the packet's last scattering ("bent" flights), is scored
-instead by the surface's exit tally, which then counts only bent flights. The two sets of paths
-are disjoint and together complete. Packets that reach `max_events` interactions stop and
-their weight is reported as truncated. Every random number comes from the caller's generator.
+instead by the surface's exit tally, which then counts only bent flights (as the radiance averaged
+over its exit-angle bin: the one approximation, confined to those flights). The two sets of paths
+are disjoint and together complete.
 """
 from __future__ import annotations
 
@@ -108,7 +109,7 @@ def walk(medium: LayeredMedium, surface, x0_mm: np.ndarray, rng: np.random.Gener
          launch_weight: np.ndarray | float = 1.0, max_events: int = 100_000, nee_up: bool = False) -> WalkResult:
     """Launch one packet per entry of `x0_mm` (lateral entry positions, mm) with weight
     `launch_weight` × the surface's entry weight, and walk every packet until it is absorbed, leaves
-    or reaches `max_events` interactions. Scores carry the packet weight."""
+    or reaches `max_events` scatterings. Scores carry the packet weight."""
     count = len(x0_mm)
     ux, uy, uz, w = surface.enter(count, rng)
     w = w * launch_weight
