@@ -107,20 +107,40 @@ class SkinSurface:
     def enter(self, x, normal, to_camera, u1, u2):
         """Direction into the tissue and throughput weight of a camera path that hits the skin at x."""
         if self.mode == "fast":
-            # cosine-distributed directions inside the escape cone (sin θ < 1/n): outside it T_B = 0
+            d_in, t_skin = self.fast_entry(normal, u1, u2)
             cos_c = dr.dot(to_camera, normal)
-            cone = dr.rcp(self._n * self._n)
-            sin_t = dr.sqrt(u1 * cone)
-            sin_p, cos_p = dr.sincos(2 * dr.pi * u2)
-            local = mi.Vector3f(sin_t * cos_p, sin_t * sin_p, dr.safe_sqrt(1 - sin_t * sin_t))
-            d_in = mi.Frame3f(-normal).to_world(local)
-            weight = self._transmittance(cos_c, False) * self._transmittance(local.z, True) * cone / self._tbar_air
+            weight = self._transmittance(cos_c, False) * t_skin * self.cone / self._tbar_air
             return d_in, self._screened(x, weight * self.depolarised_factor)
         si = self._surface_interaction(x, normal, to_camera)
         bs, weight = self.bsdf.sample(self._context(mi.BSDFFlags.GlossyTransmission), si, u1, mi.Point2f(u2, u1))
         d_in = si.sh_frame.to_world(bs.wo)
         ok = bs.wo.z < 0
         return d_in, self._screened(x, dr.select(ok, weight[0], 0.0) * self.depolarised_factor)
+
+    @property
+    def cone(self):
+        """Solid-angle share 1/n² of the escape cone (sin θ′ < 1/n) in the projected hemisphere."""
+        return dr.rcp(self._n * self._n)
+
+    def fast_entry(self, normal, u1, u2):
+        """The `fast` interface's direction into the tissue, cosine-distributed inside the escape
+        cone (outside it T_skin = 0), and T_skin(θ′) there. The entry weight is then
+        T_air(θ_c)·T_skin(θ′)·(1/n²)/T̄_air: only its first factor depends on the camera."""
+        sin_t = dr.sqrt(u1 * self.cone)
+        sin_p, cos_p = dr.sincos(2 * dr.pi * u2)
+        local = mi.Vector3f(sin_t * cos_p, sin_t * sin_p, dr.safe_sqrt(1 - sin_t * sin_t))
+        return mi.Frame3f(-normal).to_world(local), self._transmittance(local.z, True)
+
+    def fast_exit(self, cos_b):
+        """The `fast` interface at a photon's arrival from inside at cos θ_b: the radiance it sends
+        out per unit Fresnel-weighted irradiance, T_skin(θ_b)/(π T̄_skin), and the reflected share 1 − T_skin."""
+        t_b = self._transmittance(cos_b, True)
+        return t_b / (math.pi * self._tbar_skin), 1 - t_b
+
+    def camera_factor(self, x, normal, to_camera):
+        """What the `fast` interface's entry weight holds beyond `fast_entry`'s: T_air(θ_c), the
+        polarisers' depolarised factor and the texture's one-way transmittance at x."""
+        return self._screened(x, self._transmittance(dr.dot(to_camera, normal), False) * self.depolarised_factor)
 
     def _screened(self, x, weight):
         """`weight` times the texture's one-way transmittance at x (unchanged without texture)."""
@@ -171,13 +191,17 @@ class SkinSurface:
             w_reflected *= dr.exp(-2 * melanin)
         return score * dr.exp(-(ink + melanin)), dist, w_reflected, d_reflected
 
+    def fresnel_irradiance(self, p, normal):
+        """Σ over the diodes of T_air(θ_a) × irradiance (W/mm²) at surface points p, and the mean
+        LED distance (mm) with the same weights (`LightSampler.irradiance_sum`)."""
+        return self.lights.irradiance_sum(p, normal, lambda wi, cos_a: self._transmittance(cos_a, False))
+
     def _exit(self, p, d, normal, w, rng):
         cos_b = dr.dot(d, normal)
         if self.mode == "fast":
-            t_b = self._transmittance(cos_b, True)
-            e_t, dist = self.lights.irradiance_sum(p, normal, lambda wi, cos_a: self._transmittance(cos_a, False))
-            radiance = t_b / (math.pi * self._tbar_skin) * e_t
-            return w * radiance, dist, w * (1 - t_b), reflect(d, normal)
+            per_irradiance, reflected = self.fast_exit(cos_b)
+            e_t, dist = self.fresnel_irradiance(p, normal)
+            return w * (per_irradiance * e_t), dist, w * reflected, reflect(d, normal)
         si = self._surface_interaction(p, normal, -d)
         ctx = self._context(mi.BSDFFlags.GlossyTransmission)
 

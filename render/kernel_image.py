@@ -1,0 +1,372 @@
+"""The `kernel` image estimator: camera frames from Monte Carlo tables of the skin, with per-pixel
+render noise far below a camera's shot noise.
+
+With the `fast` skin interface the subsurface radiance a camera sees at the skin point x_p is
+
+    L_sub(x_p) = A(x_p) ∫ k(x_p → x′) E(x′) dA′,
+
+A(x_p) = T_air(θ_c) × the polarisers' depolarised factor × the texture's transmittance at x_p (the
+only factors of the entry weight that depend on the camera), E(x′) = Σ_LEDs T_air(θ_a) I cos θ_a / d²
+the Fresnel-weighted LED irradiance at the exit point x′ (times the exit texture's transmittance),
+and k the expected score density of photons entering at x_p (`render.kernel_tally`). In vein-free
+layered tissue k depends only on x′ − x_p in the chart of the surface (`render.surface_chart`: the
+plane, or the forearm cylinder unrolled), so one tally per band serves every pixel and the
+integral is a convolution on a grid of chart cells (CONV; Wang, Jacques & Zheng 1995). A vein
+multiplies the result by its shadow profile S(d), d the chart distance of x_p from the vein's
+centreline, tallied once per vein with correlated twin walks (with and without a straight vein of
+the same depth and radius). So
+
+    L_sub(x_p) ≈ A(x_p) · [(k ⊛ E)(x_p)] · Π_veins S_v(d_v(x_p)).
+
+Approximations (each measured against the `reference` walk; NOTES.md): S is tallied under uniform
+illumination and for a straight vein of constant depth (curved, diving or branching veins use the
+local distance and depth; crossing shadows multiply); texture enters at entry and exit but not at
+internal reflections (melanin's exp(−2τ) there is averaged out). Glare and the table under the limb
+are summed over every diode at each sub-pixel sample, without sampling noise. The per-pixel
+standard error is the spread over independent table batches. TOF phasors carry exp(i k L) through
+the same tables (k = 2π f_mod / c): camera leg, tissue path (tallied) and the LED leg at each exit.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import map_coordinates
+from scipy.signal import fftconvolve
+
+from render.backend import dr, mi
+from render.image import PER_MM2_TO_PER_M2, BandImage, CameraRenderer
+from render.kernel_tally import Kernel, VeinProfile, tally_edge_profile, tally_kernel, tally_vein_profile
+from render.surface_chart import SurfaceChart
+from render.walk import RegionOptics
+
+
+@dataclass(frozen=True)
+class KernelSettings:
+    """Budgets of the tables (photons) and the chart grid (mm). Defaults: ~0.1 % kernel noise and
+    ~0.15 % shadow-profile noise per band on skin at 940 nm."""
+
+    kernel_photons: int = 2_000_000
+    profile_photons_per_bin: int = 16_000
+    batches: int = 8
+    cell_mm: float = 0.2
+    kernel_half_width_mm: float = 15.0
+    profile_fine_bin_mm: float = 0.2
+    profile_growth: float = 1.2
+    profile_reach_mm: float = 16.0
+    depth_step_mm: float = 0.25
+
+    def __post_init__(self) -> None:
+        for name in ("kernel_photons", "profile_photons_per_bin", "batches"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= 2):
+                raise ValueError(f"{name}: must be an integer >= 2, got {value!r}")
+        for name in ("cell_mm", "kernel_half_width_mm", "profile_fine_bin_mm", "profile_reach_mm", "depth_step_mm"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and 0 < value <= 100):
+                raise ValueError(f"{name}: must be in (0, 100] mm, got {value!r}")
+        if not 1.0 <= self.profile_growth <= 2.0:
+            raise ValueError(f"profile_growth: must be in [1, 2], got {self.profile_growth!r}")
+
+
+def profile_bin_edges(radius_mm: float, settings: KernelSettings) -> np.ndarray:
+    """Bin edges (mm) of a shadow profile: fine bins to 2 mm past the vein wall, then each bin
+    `profile_growth` times the last, out to `radius_mm + profile_reach_mm`."""
+    fine = settings.profile_fine_bin_mm
+    edges = list(np.arange(0.0, radius_mm + 2.0 + fine / 2, fine))
+    width = fine
+    while edges[-1] < radius_mm + settings.profile_reach_mm:
+        width *= settings.profile_growth
+        edges.append(edges[-1] + width)
+    return np.asarray(edges)
+
+
+def edge_bin_edges(settings: KernelSettings) -> np.ndarray:
+    """Bin edges (mm) of an edge profile: a quarter of the fine bin over the first 0.5 mm, where
+    the loss through the edge changes fastest, then as `profile_bin_edges` from 0.5 mm."""
+    first = np.arange(0.0, 0.5, settings.profile_fine_bin_mm / 4)
+    rest = profile_bin_edges(0.0, settings)
+    return np.r_[first, 0.5 + rest[rest + 0.5 <= settings.profile_reach_mm + 2.0]]
+
+
+@dataclass
+class _Grid:
+    """Chart cells: u = u0 + i·cell (columns), v = v0 + j·cell (rows)."""
+
+    u0: float
+    v0: float
+    cell: float
+    shape: tuple[int, int]
+
+    def coordinates(self) -> tuple[np.ndarray, np.ndarray]:
+        j, i = np.mgrid[0:self.shape[0], 0:self.shape[1]]
+        return self.u0 + i * self.cell, self.v0 + j * self.cell
+
+    def sample(self, field: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Bilinear interpolation of a grid field at chart points (0 outside)."""
+        coords = np.stack([(v - self.v0) / self.cell, (u - self.u0) / self.cell])
+        if np.iscomplexobj(field):
+            return (map_coordinates(field.real, coords, order=1, mode="nearest")
+                    + 1j * map_coordinates(field.imag, coords, order=1, mode="nearest"))
+        return map_coordinates(field, coords, order=1, mode="nearest")
+
+
+class KernelRenderer(CameraRenderer):
+    """Renders bands of one scene through one camera with the kernel estimator; same interface and
+    outputs as the reference `CameraRenderer`, whose camera, lights, surface and table it uses.
+    `spp` is the number of sub-pixel samples (the pixel footprint and the glare), not of paths."""
+
+    def __init__(self, scene, camera, interface: str | None = None, lights=None, f_mod_hz: float = 0.0,
+                 roughness: float = 0.3, similarity: bool | None = None, settings: KernelSettings | None = None):
+        super().__init__(scene, camera, interface, lights, f_mod_hz, roughness, similarity)
+        if self.interface != "fast":
+            raise ValueError(f"interface: the kernel estimator needs the 'fast' skin interface, got {self.interface!r} "
+                             "(render 'exact' with the reference estimator)")
+        self.settings = settings or KernelSettings()
+        self.chart = SurfaceChart.of(self.stack)
+
+    # -- tables ---------------------------------------------------------------------------------
+    def _vein_depths(self) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """Per vein: its simplified centreline in chart coordinates (u, v, depth) mm."""
+        return [self.chart.to_chart(tube.points_mm) for tube in self.stack.veins]
+
+    def _depth_nodes(self, depth: np.ndarray) -> np.ndarray:
+        lo, hi = float(depth.min()), float(depth.max())
+        if hi - lo <= 0.1:
+            return np.array([0.5 * (lo + hi)])
+        return np.linspace(lo, hi, int(math.ceil((hi - lo) / self.settings.depth_step_mm)) + 1)
+
+    def _edge_distances(self, gu: np.ndarray, gv: np.ndarray) -> list[np.ndarray]:
+        """Chart distances (mm) of points to the patch's sides (planar: x and y edges) or to the
+        limb's ends (cylinder: y only), nearest side per axis."""
+        hx, hy = self.stack.half_extent_mm
+        ends = [hy - np.abs(gv)]
+        return ([hx - np.abs(gu)] if self.stack.kind == "planar" else []) + ends
+
+    def tables(self, optics: RegionOptics, seed: int, grid: "_Grid | None" = None
+               ) -> tuple[Kernel, list[list[VeinProfile]], VeinProfile | None]:
+        """The band's kernel, per vein its shadow profiles at the depth nodes, and the profile of the
+        patch's edges when `grid` reaches within their reach."""
+        s = self.settings
+        kernel = tally_kernel(self.stack, optics, self.surface, s.kernel_photons, s.batches, seed, s.cell_mm,
+                              s.kernel_half_width_mm, self.scene.render.max_depth, self.f_mod_hz)
+        total = complex(kernel.total.mean())
+        reference = total if self.f_mod_hz else total.real
+        edge = None
+        edges_mm = edge_bin_edges(s)
+        if grid is not None and min(float(d.min()) for d in self._edge_distances(*grid.coordinates())) < edges_mm[-1]:
+            edge = tally_edge_profile(self.stack, optics, 0 if self.stack.kind == "planar" else 1, self.surface, s.profile_photons_per_bin // s.batches, edges_mm, s.batches,
+                                      seed + 999, self.scene.render.max_depth, self.f_mod_hz)
+        n_l = self.stack.n_layers
+        profiles = []
+        for v, (tube, (_, _, depth)) in enumerate(zip(self.stack.veins, self._vein_depths())):
+            blood = tuple(float(np.asarray(a)[n_l + v]) for a in (optics.mua_mm, optics.mus_mm, optics.g, optics.n))
+            edges = profile_bin_edges(tube.radius_mm, s)
+            per_vein = []
+            for k, h in enumerate(self._depth_nodes(depth)):
+                per_vein.append(tally_vein_profile(
+                    self.stack, optics, blood, tube.layer, float(h), tube.radius_mm,
+                    reference, self.surface, s.profile_photons_per_bin // s.batches,
+                    edges, s.batches, seed + 1000 * (v + 1) + k, self.scene.render.max_depth, self.f_mod_hz))
+            profiles.append(per_vein)
+        return kernel, profiles, edge
+
+    # -- fields on the chart grid ----------------------------------------------------------------
+    def _grid(self, u: np.ndarray, v: np.ndarray) -> _Grid:
+        cell = self.settings.cell_mm
+        margin = self.settings.kernel_half_width_mm + 2 * cell
+        lo_u, hi_u = float(u.min()) - margin, float(u.max()) + margin
+        lo_v, hi_v = float(v.min()) - margin, float(v.max()) + margin
+        if self.stack.kind == "planar":  # cells inside the patch: its edges are cell boundaries
+            hx, hy = self.stack.half_extent_mm
+            lo_u, hi_u = max(lo_u, -hx + cell / 2), min(hi_u, hx - cell / 2)
+            lo_v, hi_v = max(lo_v, -hy + cell / 2), min(hi_v, hy - cell / 2)
+        else:
+            quarter = math.pi / 2 * self.stack.radius_mm
+            lo_u, hi_u = max(lo_u, -quarter - margin), min(hi_u, quarter + margin)
+            hy = self.stack.half_extent_mm[1]
+            lo_v, hi_v = max(lo_v, -hy), min(hi_v, hy)
+        shape = (int(math.floor((hi_v - lo_v) / cell)) + 1, int(math.floor((hi_u - lo_u) / cell)) + 1)
+        return _Grid(lo_u, lo_v, cell, shape)
+
+    def _exit_field(self, grid: _Grid) -> np.ndarray:
+        """E(x′) on the grid (W/mm²): Fresnel-weighted LED irradiance × the exit texture's
+        transmittance, × exp(i k d_LED) for TOF."""
+        gu, gv = grid.coordinates()
+        points, normals = self.chart.to_world(gu.ravel(), gv.ravel())
+        p = mi.Vector3f(*[mi.Float(points[:, k].astype(np.float32)) for k in range(3)])
+        n = mi.Vector3f(*[mi.Float(normals[:, k].astype(np.float32)) for k in range(3)])
+        e, dist = self.surface.fresnel_irradiance(p, n)
+        if self.surface.screen is not None:
+            e = e * self.surface.screen.crossing(p)
+        field = np.asarray(e, np.float64)
+        if self.f_mod_hz:
+            field = field * np.exp(1j * self.k_mod * np.asarray(dist, np.float64))
+        return field.reshape(grid.shape)
+
+    def _shadow_field(self, grid: _Grid, profiles: list[list[VeinProfile]], edge: VeinProfile | None,
+                      batch: int) -> np.ndarray:
+        """Π over veins of S_v(d) on the grid cells, d and the depth taken at the nearest point of
+        the vein's chart centreline, times the edges' S(e)."""
+        gu, gv = grid.coordinates()
+        total = np.ones(grid.shape, complex if self.f_mod_hz else float)
+        if edge is not None:
+            for dist in self._edge_distances(gu, gv):
+                inside = _interp(np.maximum(dist, 0.0), edge.distance_mm, edge.shadow[batch])
+                total = total * np.where(dist > edge.distance_mm[-1], 1.0, inside)
+        for (cu, cv, ch), per_vein in zip(self._vein_depths(), profiles):
+            dist, depth = _polyline_distance(gu, gv, cu, cv, ch)
+            values = []
+            for prof in per_vein:
+                shadow = prof.shadow[batch]
+                far = dist > prof.distance_mm[-1]
+                s = _interp(dist, prof.distance_mm, shadow)
+                values.append(np.where(far, 1.0, s))
+            if len(values) == 1:
+                total = total * values[0]
+                continue
+            nodes = np.array([prof.depth_mm for prof in per_vein])
+            t = np.clip(np.interp(depth, nodes, np.arange(len(nodes))), 0, len(nodes) - 1)
+            k = np.minimum(t.astype(int), len(nodes) - 2)
+            frac = t - k
+            stacked = np.stack(values)
+            rows = np.arange(grid.shape[0])[:, None]
+            cols = np.arange(grid.shape[1])[None, :]
+            total = total * ((1 - frac) * stacked[k, rows, cols] + frac * stacked[k + 1, rows, cols])
+        return total
+
+    # -- rendering ------------------------------------------------------------------------------
+    def render_band(self, band_nm: float, spp: int | None = None, seed: int | None = None,
+                    progress: bool = False, optics: RegionOptics | None = None) -> BandImage:
+        """Render one band (nm) with `spp` sub-pixel samples (default 4) and the tables' budgets."""
+        spp = spp or 4
+        seed = self.scene.render.seed if seed is None else seed
+        if not (isinstance(spp, int) and 1 <= spp <= 1024):
+            raise ValueError(f"spp: the kernel estimator takes 1 to 1024 sub-pixel samples, got {spp!r}")
+        start = time.perf_counter()
+        optics = optics or self.optics(band_nm)
+        self.surface.set_index(float(optics.n[0]))
+        if self.surface.screen is not None:
+            self.surface.screen.set_band(band_nm)
+        width, height = self.camera.width_px, self.camera.height_px
+        pixels = width * height
+        samples = self._samples(spp, seed)
+        hit = samples["hit"]
+        grid = self._grid(samples["u"][hit], samples["v"][hit]) if hit.any() else None
+        tables_start = time.perf_counter()
+        kernel, profiles, edge = self.tables(optics, seed, grid)
+        tables_s = time.perf_counter() - tables_start
+        batches = self.settings.batches
+        sub = np.zeros((batches, pixels), complex if self.f_mod_hz else float)
+        if grid is not None:
+            exit_field = self._exit_field(grid)
+            for b in range(batches):
+                conv = fftconvolve(exit_field, kernel.density[b][::-1, ::-1] * kernel.cell_mm ** 2, mode="same")
+                conv = conv + kernel.beyond[b] * exit_field
+                field = conv * self._shadow_field(grid, profiles, edge, b)
+                value = np.zeros(len(hit), sub.dtype)
+                value[hit] = grid.sample(field, samples["u"][hit], samples["v"][hit]) * samples["camera"][hit]
+                if self.f_mod_hz:
+                    value = value * np.exp(1j * self.k_mod * samples["t"])
+                sub[b] = np.bincount(samples["pix"], weights=value.real, minlength=pixels)
+                if self.f_mod_hz:
+                    sub[b] = sub[b] + 1j * np.bincount(samples["pix"], weights=value.imag, minlength=pixels)
+        sub = sub / spp * PER_MM2_TO_PER_M2
+        glare = samples["glare"] / spp * PER_MM2_TO_PER_M2
+        bg = samples["table"] / spp * PER_MM2_TO_PER_M2
+        mean_sub = sub.mean(axis=0)
+        radiance = mean_sub.real + glare.real + bg.real
+        stderr = sub.real.std(axis=0, ddof=1) / math.sqrt(batches)
+        shape = (height, width)
+        phasor = mean_sub + glare + bg if self.f_mod_hz else None
+        tallies = [p for pv in profiles for p in pv] + ([edge] if edge is not None else [])
+        stats = {"seconds": time.perf_counter() - start, "tables_seconds": tables_s, "spp": spp, "band_nm": band_nm,
+                 "interface": self.interface, "seed": seed, "estimator": "kernel",
+                 "interactions": kernel.interactions + sum(p.interactions for p in tallies),
+                 "paths": kernel.photons + sum(p.photons for p in tallies), "truncated": 0.0,
+                 "lost_sideways": 0.0, "grid_cells": 0 if grid is None else grid.shape[0] * grid.shape[1]}
+        return BandImage(band_nm, radiance.reshape(shape), mean_sub.real.reshape(shape), glare.real.reshape(shape),
+                         bg.real.reshape(shape), stderr.reshape(shape),
+                         phasor.real.reshape(shape) if phasor is not None else None,
+                         phasor.imag.reshape(shape) if phasor is not None else None, stats)
+
+    def _samples(self, spp: int, seed: int) -> dict[str, np.ndarray]:
+        """Sub-pixel samples: stratified positions (an m × m grid with seeded jitter when spp = m²),
+        their skin hits in chart coordinates, A(x_p), the camera leg t, and the glare and table
+        radiance summed over every diode (complex phasors with TOF)."""
+        width, height = self.camera.width_px, self.camera.height_px
+        lanes = width * height * spp
+        lane = dr.arange(mi.UInt32, lanes)
+        rng = mi.PCG32(size=lanes, initstate=dr.opaque(mi.UInt64, (seed * 0x9E3779B97F4A7C15 + 7) % 2**64),
+                       initseq=mi.UInt64(lane))
+        pix = lane // spp
+        m = int(round(math.sqrt(spp)))
+        if m * m == spp:
+            k = lane % spp
+            u1 = (mi.Float(k % m) + rng.next_float32()) / m
+            u2 = (mi.Float(k // m) + rng.next_float32()) / m
+        else:
+            u1, u2 = rng.next_float32(), rng.next_float32()
+        o, d = self._rays(pix, u1, u2)
+        t, hit, normal = self._skin_hit(o, d)
+        x = o + t * d
+        to_camera = -d
+        camera = dr.select(hit, self.surface.camera_factor(x, normal, to_camera), 0.0)
+        count = self.lights.count
+        glare = np.zeros(lanes, complex if self.f_mod_hz else float)
+        table = np.zeros_like(glare)
+        for i in range(count):
+            pick = dr.opaque(mi.Float, (i + 0.5) / count)
+            g, g_dist = self.surface.glare(x, normal, to_camera, pick)
+            g = dr.select(hit, g, 0.0) / count
+            b, b_path = self._table(o, d, pick, ~hit)
+            b = b / count
+            dr.eval(g, g_dist, b, b_path)
+            g_np, b_np = np.asarray(g, np.float64), np.asarray(b, np.float64)
+            if self.f_mod_hz:
+                g_np = g_np * np.exp(1j * self.k_mod * (np.asarray(t, np.float64) + np.asarray(g_dist, np.float64)))
+                b_np = b_np * np.exp(1j * self.k_mod * np.asarray(b_path, np.float64))
+            glare += g_np
+            table += b_np
+        pixels = width * height
+        pix_np = np.asarray(pix, np.int64)
+        per_pixel = {}
+        for key, value in (("glare", glare), ("table", table)):
+            acc = np.bincount(pix_np, weights=value.real, minlength=pixels).astype(value.dtype)
+            if np.iscomplexobj(value):
+                acc = acc + 1j * np.bincount(pix_np, weights=value.imag, minlength=pixels)
+            per_pixel[key] = acc
+        points = np.stack([np.asarray(c, np.float64) for c in (x.x, x.y, x.z)], -1)
+        hit_np = np.asarray(hit, bool)
+        u, v, _ = self.chart.to_chart(np.where(hit_np[:, None], points, 0.0))
+        return {"pix": pix_np, "hit": hit_np, "u": u, "v": v, "camera": np.asarray(camera, np.float64),
+                "t": np.asarray(t, np.float64), **per_pixel}
+
+
+def _interp(x: np.ndarray, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
+    """np.interp for real or complex tables (held flat below the first centre)."""
+    if np.iscomplexobj(fp):
+        return np.interp(x, xp, fp.real) + 1j * np.interp(x, xp, fp.imag)
+    return np.interp(x, xp, fp)
+
+
+def _polyline_distance(gu: np.ndarray, gv: np.ndarray, cu: np.ndarray, cv: np.ndarray,
+                       ch: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Chart distance (mm) from points (gu, gv) to the polyline (cu, cv), and the polyline's depth
+    `ch` interpolated at the nearest point."""
+    best = np.full(gu.shape, np.inf)
+    depth = np.zeros(gu.shape)
+    for k in range(len(cu) - 1):
+        au, av = cu[k], cv[k]
+        du, dv = cu[k + 1] - au, cv[k + 1] - av
+        length2 = du * du + dv * dv
+        s = np.zeros(gu.shape) if length2 == 0 else np.clip(((gu - au) * du + (gv - av) * dv) / length2, 0, 1)
+        dist = np.hypot(gu - (au + s * du), gv - (av + s * dv))
+        closer = dist < best
+        best = np.where(closer, dist, best)
+        depth = np.where(closer, ch[k] + s * (ch[k + 1] - ch[k]), depth)
+    return best, depth
+
+

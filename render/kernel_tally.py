@@ -1,0 +1,247 @@
+"""Monte Carlo tables of layered skin for the kernel image estimator (`render.kernel_image`).
+
+Both tables come from the validated random walk (`render.walk`) with the `fast` skin interface:
+photons start at one surface point with that interface's entry (directions cosine-distributed in
+the escape cone, weight T_skin(θ′)·(1/n²)/T̄_air, the camera's T_air(θ_c) left out), and every
+arrival at the surface from inside scores w·T_skin(θ_b)/(π T̄_skin), the radiance sent out per unit
+Fresnel-weighted irradiance, before the photon is reflected back with probability 1 − T_skin.
+
+* `tally_kernel`: the spatially resolved reflectance k(Δu, Δv) of the vein-free stack, tallied per
+  mm² on a square grid of chart cells (`render.surface_chart`) around the launch point, with the
+  weight that lands beyond the grid kept apart (CONV's impulse response, Wang & Jacques 1995). With
+  f_mod_hz it is complex: each score carries exp(i k L), L the optical path in the tissue.
+* `tally_vein_profile`: the shadow of one straight vein, S(d) = 1 + ΔT(d)/T, for photons entering
+  at the chart distance d from the vein's axis; ΔT is the change of their total score when the vein
+  is there, measured with the same random numbers with and without it (correlated sampling: a path
+  that never meets the vein scores the same twice, so it adds no noise), T the kernel's total.
+
+Each table is tallied in `batches` independent parts, whose spread gives the standard error.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from render.backend import dr, mi
+from render.geometry import Geometry, LayerStack, VeinTube
+from render.walk import Photons, RegionOptics, Walker, reflect
+
+#: Length (mm) of the straight vein of a profile tally on each side of the launch line.
+PROFILE_TUBE_HALF_LENGTH_MM = 100.0
+#: Half width (mm) of the patch whose edge an edge-profile tally launches next to.
+EDGE_HALF_WIDTH_MM = 100.0
+
+
+@dataclass
+class Kernel:
+    """k per batch (batches, 2n+1 rows along v, 2n+1 columns along u) in mm⁻² (complex with TOF),
+    centred on the launch point, the cell size `cell_mm`, the
+    total beyond the grid per batch, and walk statistics."""
+
+    density: np.ndarray
+    cell_mm: float
+    beyond: np.ndarray
+    interactions: int
+    photons: int
+
+    @property
+    def total(self) -> np.ndarray:
+        """∫ k dA per batch (the grid plus what lies beyond it)."""
+        return self.density.sum(axis=(1, 2)) * self.cell_mm ** 2 + self.beyond
+
+
+@dataclass
+class VeinProfile:
+    """S(d) per batch (batches, bins) at chart distances `distance_mm` (bin centres) from the axis
+    of a straight vein of `radius_mm` whose axis lies `depth_mm` below the surface."""
+
+    distance_mm: np.ndarray
+    shadow: np.ndarray
+    depth_mm: float
+    radius_mm: float
+    interactions: int
+    photons: int
+
+
+class _TallyExit:
+    """`SurfaceExit` for tallies: scores with the fast interface per unit irradiance; with a grid,
+    scatters the score into the chart cell of the exit point instead of returning it."""
+
+    def __init__(self, surface, chart_kind: str, radius_mm: float, k_mod: float, grid=None,
+                 clip: tuple[int, float] | None = None):
+        self.surface = surface
+        self.cylinder = chart_kind == "cylinder"
+        self.radius = radius_mm
+        self.k_mod = k_mod
+        self.grid = grid  # (cell_mm, half_cells, [acc_re, acc_im or None])
+        self.clip = clip  # (chart axis 0 = u or 1 = v, bound mm): exits beyond it score nothing
+
+    def exit(self, p, d, normal, n_inside, w, path_mm, rng):
+        per_irradiance, reflected = self.surface.fast_exit(dr.dot(d, normal))
+        score = w * per_irradiance
+        u = self.radius * dr.atan2(p.x, p.z + self.radius) if self.cylinder else p.x
+        if self.clip is not None:
+            axis, bound = self.clip
+            score = dr.select((u if axis == 0 else p.y) <= bound, score, 0.0)
+        if self.grid is not None:
+            cell, half, acc = self.grid
+            i = mi.Int32(dr.round(u / cell)) + half
+            j = mi.Int32(dr.round(p.y / cell)) + half
+            side = 2 * half + 1
+            inside = (i >= 0) & (i < side) & (j >= 0) & (j < side)
+            index = mi.UInt32(dr.select(inside, j * side + i, side * side))
+            if self.k_mod:
+                s, c = dr.sincos(self.k_mod * path_mm)
+                dr.scatter_reduce(dr.ReduceOp.Add, acc[0], score * c, index)
+                dr.scatter_reduce(dr.ReduceOp.Add, acc[1], score * s, index)
+            else:
+                dr.scatter_reduce(dr.ReduceOp.Add, acc[0], score, index)
+            score = mi.Float(0.0)
+        return score, mi.Float(0.0), w * reflected, reflect(d, normal)
+
+
+def _launch(surface, chart_kind: str, radius_mm: float, u_mm, n: int, seed: int, pid, v_mm=0.0) -> Photons:
+    """`n` photons entering at chart points (u_mm, v_mm) (Dr.Jit Floats or numbers) with the fast
+    interface's entry; random numbers from PCG32 streams seeded by `seed`."""
+    lane = dr.arange(mi.UInt64, n)
+    rng = mi.PCG32(size=n, initstate=dr.opaque(mi.UInt64, seed % 2**64), initseq=lane)
+    u = u_mm if isinstance(u_mm, mi.Float) else mi.Float(u_mm)
+    v = v_mm if isinstance(v_mm, mi.Float) else mi.Float(v_mm)
+    if chart_kind == "cylinder":
+        phi = u / radius_mm
+        sin_p, cos_p = dr.sincos(phi)
+        normal = mi.Vector3f(sin_p, 0.0, cos_p)
+        p = mi.Vector3f(radius_mm * sin_p, v, radius_mm * cos_p - radius_mm)
+    else:
+        normal = mi.Vector3f(0.0, 0.0, 1.0)
+        p = mi.Vector3f(u, v, 0.0)
+    d_in, t_skin = surface.fast_entry(normal, rng.next_float32(), rng.next_float32())
+    weight = t_skin * surface.cone / surface._tbar_air
+    p = dr.zeros(mi.Vector3f, n) + p
+    return Photons(rng=rng, p=p, d=d_in, w=dr.zeros(mi.Float, n) + weight, region=dr.zeros(mi.UInt32, n),
+                   depth=dr.zeros(mi.UInt32, n), path_mm=dr.zeros(mi.Float, n), pid=pid)
+
+
+def _vein_free(stack: LayerStack) -> LayerStack:
+    return LayerStack(stack.bottoms_mm, kind=stack.kind, radius_mm=stack.radius_mm, half_extent_mm=None)
+
+
+def tally_kernel(stack: LayerStack, optics: RegionOptics, surface, photons: int, batches: int, seed: int,
+                 cell_mm: float, half_width_mm: float, max_depth: int, f_mod_hz: float = 0.0) -> Kernel:
+    """The vein-free kernel of `stack` (its layers only; `optics` may carry vein regions after
+    them, which are ignored) from `photons` photons in `batches` walks (see the module docstring)."""
+    free = _vein_free(stack)
+    n_l = free.n_layers
+    geometry = Geometry(free)
+    layer_optics = RegionOptics.for_geometry(geometry, optics.mua_mm[:n_l], optics.mus_mm[:n_l], optics.g[:n_l],
+                                             optics.n[:n_l])
+    half = int(math.ceil(half_width_mm / cell_mm))
+    side = 2 * half + 1
+    k_mod = 2 * math.pi * f_mod_hz / 299_792_458_000.0
+    acc = [dr.zeros(mi.Float, side * side + 1) for _ in range(2 if k_mod else 1)]
+    exit_ = _TallyExit(surface, free.kind, free.radius_mm, k_mod, grid=(cell_mm, half, acc))
+    walker = Walker(geometry, layer_optics, exit_, max_depth=max_depth)
+    per_batch = photons // batches
+    density, beyond, interactions = [], [], 0
+    for b in range(batches):
+        for k in range(len(acc)):
+            acc[k] = dr.zeros(mi.Float, side * side + 1)
+        photons_b = _launch(surface, free.kind, free.radius_mm, 0.0, per_batch, seed * 1_000_003 + b,
+                            dr.zeros(mi.UInt32, per_batch))
+        totals = walker.run(photons_b, n_outputs=1)
+        interactions += totals.interactions
+        values = np.asarray(acc[0], np.float64)
+        if k_mod:
+            values = values + 1j * np.asarray(acc[1], np.float64)
+        density.append(values[:-1].reshape(side, side) / (per_batch * cell_mm ** 2))  # rows v, columns u
+        beyond.append(values[-1] / per_batch)
+    return Kernel(np.stack(density), cell_mm, np.array(beyond), interactions, per_batch * batches)
+
+
+def _twin_profile(pair: tuple[LayerStack, LayerStack], coefficients: tuple[list, list], clip, surface,
+                  photons_per_bin: int, edges_mm: np.ndarray, position, batches: int, seed: int, max_depth: int,
+                  f_mod_hz: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int]:
+    """Mean total score per photon, per batch and distance bin, in the `pair` of stacks (perturbed,
+    reference) walked with the same random numbers: (bin centres, perturbed, reference, events,
+    paths). `position(d)` gives the chart launch point (u, v) at distance d; `clip` bounds the
+    reference walk's exits."""
+    k_mod = 2 * math.pi * f_mod_hz / 299_792_458_000.0
+    walkers = []
+    for st, coeff, bound in zip(pair, coefficients, (None, clip)):
+        geometry = Geometry(st)
+        walkers.append(Walker(geometry, RegionOptics.for_geometry(geometry, *coeff),
+                              _TallyExit(surface, st.kind, st.radius_mm, k_mod, clip=bound), max_depth=max_depth,
+                              f_mod_hz=f_mod_hz))
+    edges_mm = np.asarray(edges_mm, float)
+    bins = len(edges_mm) - 1
+    lower = mi.Float(edges_mm[:-1].astype(np.float32))
+    widths = mi.Float(np.diff(edges_mm).astype(np.float32))
+    n = bins * photons_per_bin
+    perturbed, reference, interactions = [], [], 0
+    for b in range(batches):
+        pid = dr.arange(mi.UInt32, n) // photons_per_bin
+        jitter = mi.PCG32(size=n, initstate=dr.opaque(mi.UInt64, (seed * 7_919 + b) % 2**64),
+                          initseq=dr.arange(mi.UInt64, n)).next_float32()
+        u, v = position(dr.gather(mi.Float, lower, pid) + jitter * dr.gather(mi.Float, widths, pid))
+        sums = []
+        for walker in walkers:  # the same photons in both stacks
+            photons_b = _launch(surface, pair[1].kind, pair[1].radius_mm, u, n, seed * 1_000_003 + 17 * b + 5, pid, v)
+            totals = walker.run(photons_b, n_outputs=bins)
+            interactions += totals.interactions
+            sums.append(totals.top_re + 1j * totals.top_im if k_mod else totals.top)
+        perturbed.append(sums[0] / photons_per_bin)
+        reference.append(sums[1] / photons_per_bin)
+    centres = 0.5 * (edges_mm[:-1] + edges_mm[1:])
+    return centres, np.stack(perturbed), np.stack(reference), interactions, 2 * n * batches
+
+
+def _layer_coefficients(optics: RegionOptics, n_layers: int, extra=None) -> list:
+    arrays = (optics.mua_mm, optics.mus_mm, optics.g, optics.n)
+    if extra is None:
+        return [np.asarray(a)[:n_layers] for a in arrays]
+    return [np.r_[np.asarray(a)[:n_layers], [v]] for a, v in zip(arrays, extra)]
+
+
+def tally_vein_profile(stack: LayerStack, optics: RegionOptics, vein_optics: tuple[float, float, float, float],
+                       layer: int, depth_mm: float, radius_mm: float, reference_total: complex, surface,
+                       photons_per_bin: int, edges_mm: np.ndarray, batches: int, seed: int, max_depth: int,
+                       f_mod_hz: float = 0.0) -> VeinProfile:
+    """S(d) of a straight vein along v (axis `depth_mm` below the surface, in layer `layer`, blood
+    optics `vein_optics` = (μa, μs, g, n)) in the distance bins `edges_mm`, from `photons_per_bin`
+    photons per bin and batch entering uniformly within the bin; `reference_total` is the kernel's
+    total T (complex with TOF). Values are assigned to the bin centres."""
+    free = _vein_free(stack)
+    n_l = free.n_layers
+    ends = [[0.0, -PROFILE_TUBE_HALF_LENGTH_MM, -depth_mm], [0.0, PROFILE_TUBE_HALF_LENGTH_MM, -depth_mm]]
+    veined = LayerStack(free.bottoms_mm, kind=free.kind, radius_mm=free.radius_mm, half_extent_mm=None,
+                        veins=(VeinTube(np.array(ends), radius_mm, layer),))
+    centres, with_vein, without, interactions, paths = _twin_profile(
+        (veined, free), (_layer_coefficients(optics, n_l, vein_optics), _layer_coefficients(optics, n_l)), None,
+        surface, photons_per_bin, edges_mm, lambda d: (d, mi.Float(0.0)), batches, seed, max_depth, f_mod_hz)
+    return VeinProfile(centres, 1 + (with_vein - without) / reference_total, depth_mm, radius_mm, interactions, paths)
+
+
+def tally_edge_profile(stack: LayerStack, optics: RegionOptics, axis: int, surface,
+                       photons_per_bin: int, edges_mm: np.ndarray, batches: int, seed: int, max_depth: int,
+                       f_mod_hz: float = 0.0) -> VeinProfile:
+    """S(e) of the lateral edge of a finite patch (or the end of a limb) at chart distance e inside
+    it, across chart axis `axis` (0: u = x, planar only; 1: v = y): the walk loses what crosses the
+    edge, against the vein-free kernel cut at the edge (the image gets no light from beyond it):
+    S = T_edge/T_cut, a ratio of correlated estimates. The same random numbers walk a patch whose edge lies at +`EDGE_HALF_WIDTH_MM` and the unbounded
+    stack, whose exits beyond that line are not counted."""
+    free = _vein_free(stack)
+    n_l = free.n_layers
+    bound = EDGE_HALF_WIDTH_MM  # the far edge lies 2 × that away: out of reach
+    other = 2 * free.radius_mm if free.kind == "cylinder" else bound
+    extent = (bound, bound) if axis == 0 else (other, bound)
+    if axis == 0 and free.kind == "cylinder":
+        raise ValueError("axis: a limb has edges only along v (its ends)")
+    edged = LayerStack(free.bottoms_mm, kind=free.kind, radius_mm=free.radius_mm, half_extent_mm=extent)
+    coeff = _layer_coefficients(optics, n_l)
+    position = (lambda e: (bound - e, mi.Float(0.0))) if axis == 0 else (lambda e: (mi.Float(0.0), bound - e))
+    centres, edged_total, cut_total, interactions, paths = _twin_profile(
+        (edged, free), (coeff, coeff), (axis, bound), surface, photons_per_bin, edges_mm, position, batches, seed,
+        max_depth, f_mod_hz)
+    return VeinProfile(centres, edged_total / cut_total, 0.0, 0.0, interactions, paths)
