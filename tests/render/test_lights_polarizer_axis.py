@@ -1,0 +1,29 @@
+"""`render.lights.polarizer_axis`: the documented convention (NOTES.md, scenes) that a polariser's
+angle is measured from the world x axis projected across the beam (world y for a beam along x).
+The image tests cannot see a change of reference axis when LED and camera polarisers change
+together (parallel stays parallel), so the convention is checked here on known beams."""
+import math
+
+import numpy as np
+import pytest
+
+from render.lights import polarizer_axis
+
+
+@pytest.mark.parametrize("direction, angle_deg, expected", [
+    ((0.0, 0.0, -1.0), 0.0, (1.0, 0.0, 0.0)),           # straight down: x
+    ((0.0, 0.0, -1.0), 90.0, (0.0, -1.0, 0.0)),         # turned by 90° about the beam: d × x
+    ((0.6, 0.0, -0.8), 0.0, (0.8, 0.0, 0.6)),           # tilted in x-z: x projected across the beam
+    ((1.0, 0.0, 0.0), 0.0, (0.0, 1.0, 0.0)),            # along x: world y instead
+    ((0.0, 0.8, -0.6), 30.0, None),                     # any beam: unit, across it
+])
+def test_axis_is_world_x_projected_across_the_beam_then_turned(direction, angle_deg, expected):
+    d = np.asarray(direction)
+    axis = polarizer_axis(d, angle_deg)
+    assert np.linalg.norm(axis) == pytest.approx(1.0) and abs(axis @ d) < 1e-12
+    if expected is not None:
+        np.testing.assert_allclose(axis, expected, atol=1e-12)
+    else:
+        e1 = np.array([1.0, 0.0, 0.0]) - d[0] * d
+        e1 /= np.linalg.norm(e1)
+        assert axis @ e1 == pytest.approx(math.cos(math.radians(angle_deg)))
