@@ -43,6 +43,9 @@ CASES = ((940.0, 2.0, 1.0), (940.0, 3.0, 1.5), (940.0, 4.0, 1.0),
          (1300.0, 2.0, 1.0), (1300.0, 3.0, 1.5), (1300.0, 4.0, 1.0))
 #: Case rendered again in full anisotropy (no similarity relation) in both codes.
 FULL_G_CASES = (CASES[0],)
+#: Cases where the entry and the exit model are separated (independent code only).
+DECOMPOSITION_CASES = (CASES[0], CASES[3])
+DECOMPOSITION_MODELS = ("collimated_fast_exit", "fast_normal_exit", "smooth_flux")
 RELATIVE_TOLERANCE = 0.10
 SUMMARY = ("Flat forearm-like patch (Fitzpatrick II, BMI 30, 0.9 mm dermis), one straight vein along y, one distant "
            "diode straight above (near-uniform light at normal incidence), cameras on the normal; the axis contrast "
@@ -130,6 +133,22 @@ def run_case(band: float, depth: float, radius: float, packets: int, spp: int, e
     return row
 
 
+def decompose(band: float, depth: float, radius: float, packets: int, seed: int, advance) -> dict:
+    """Independent contrast with the entry and the exit model separated (`DECOMPOSITION_MODELS`)."""
+    row = {"band_nm": band, "centre_depth_mm": depth, "radius_mm": radius, "top_depth_mm": depth - radius}
+    for k, model in enumerate(DECOMPOSITION_MODELS):
+        res = reference_contrast(uniform_light_scene(depth, radius, band), band, model, packets, seed=seed + k,
+                                 progress=advance)
+        row[model] = {"contrast": float(res.contrast[0]), "se": float(res.contrast_se[0]), "packets": res.packets,
+                      "seed": seed + k}
+    return row
+
+
+def _pts(a: dict, b: dict) -> str:
+    """a − b in percentage points ± its standard error."""
+    return f"{100 * (a['contrast'] - b['contrast']):+.1f} ± {100 * math.hypot(a['se'], b['se']):.1f}"
+
+
 def _pct(v: float, se: float) -> str:
     return f"{100 * v:.1f} ± {100 * se:.1f}"
 
@@ -153,13 +172,29 @@ def _table(rows: list[dict]) -> list[str]:
     return lines
 
 
-def report(rows: list[dict], full_g: list[dict], args, seconds: float) -> str:
+def _decomposition_table(rows: list[dict], decomposition: list[dict]) -> list[str]:
+    lines = ["| band nm | vein top mm | diffuse entry, diffuse exit (= fast) | collimated entry, diffuse exit | "
+             "diffuse entry, normal exit | collimated entry, normal exit (= smooth) | collimated, flux at all angles |",
+             "|---|---|---|---|---|---|---|"]
+    for d in decomposition:
+        full = next(r for r in rows if (r["band_nm"], r["centre_depth_mm"]) == (d["band_nm"], d["centre_depth_mm"]))
+        cells = [full["independent_fast"], d["collimated_fast_exit"], d["fast_normal_exit"], full["independent_smooth"],
+                 d["smooth_flux"]]
+        lines.append(f"| {d['band_nm']:g} | {d['top_depth_mm']:g} | " + " | ".join(_pct(c["contrast"], c["se"]) for c in cells)
+                     + " |")
+    return lines
+
+
+def report(rows: list[dict], full_g: list[dict], decomposition: list[dict], args, seconds: float) -> str:
     ok = all(r["fast_vs_independent_fast"]["agrees"] for r in rows + full_g)
     rel = [r["entry_model_difference"]["relative"] for r in rows if r["independent_fast"]["contrast"] > 0.05]
     ratio = [r["far_radiance_ratio"]["fast"] for r in rows]
     ratio_se = max(r["far_radiance_ratio"]["fast_se"] for r in rows)
     ratio_exact = [r["far_radiance_ratio"]["exact_over_smooth"] for r in rows]
     exact_ok = sum(r["exact_vs_independent_smooth"]["agrees"] for r in rows)
+    d0 = decomposition[0]
+    f0 = next(r for r in rows if r["centre_depth_mm"] == d0["centre_depth_mm"] and r["band_nm"] == d0["band_nm"])
+    f0 = f0["independent_fast"]
     cost = float(np.median([(r["veinbench_exact"]["se"] / r["veinbench_fast"]["se"]) ** 2 for r in rows]))
     lines = ["# Vein contrast: veinbench images vs an independent Monte Carlo", "", SUMMARY, "",
              f"Command: `python -m benchmark.vein_contrast_validation --packets {args.packets} --spp {args.spp} "
@@ -174,16 +209,23 @@ def report(rows: list[dict], full_g: list[dict], args, seconds: float) -> str:
              f"{'every' if ok else 'NOT every'} case within max(3σ, 10 %). Far from the vein the absolute radiance per "
              f"unit irradiance agrees too: veinbench fast / independent fast = {min(ratio):.3f}–{max(ratio):.3f} (each ± ≤ {ratio_se:.3f}); "
              f"veinbench exact (rough) / independent smooth = {min(ratio_exact):.3f}–{max(ratio_exact):.3f}.", "",
-             f"**Entry model** (independent smooth − independent fast): the fast interface's Fresnel-weighted "
-             f"diffuse entry under-states the vein contrast of a smooth surface under collimated light by "
-             f"{100 * min(rel):.0f}–{100 * max(rel):.0f} % of the contrast wherever C > 5 % (plausibly because a "
-             f"collimated beam enters straight down and its first scatterings lie deeper, nearer the vein, than "
-             f"those of diffusely entering light); veinbench's `exact` "
-             f"interface (GGX α 0.3) agrees with the smooth surface within max(3σ, 10 %) in {exact_ok} of "
-             f"{len(rows)} cases.", "",
+             f"**Interface model** (independent smooth − independent fast): the fast interface under-states the "
+             f"vein contrast of a smooth surface under collimated light by {100 * min(rel):.0f}–{100 * max(rel):.0f} % "
+             f"of the contrast wherever C > 5 %. Separated (table below, {d0['band_nm']:g} nm, vein top "
+             f"{d0['top_depth_mm']:g} mm): collimated instead of diffuse entry changes it by "
+             f"{_pts(d0['collimated_fast_exit'], f0)} points, the smooth surface's "
+             f"radiance along the normal instead of the fast model's Fresnel-weighted diffuse exit by "
+             f"{_pts(d0['fast_normal_exit'], f0)} points; scored as flux at all "
+             f"angles (diffuse reflectance) the smooth surface gives {_pct(d0['smooth_flux']['contrast'], d0['smooth_flux']['se'])} %. "
+             f"veinbench's `exact` interface (GGX α 0.3) agrees with the smooth surface within max(3σ, 10 %) in "
+             f"{exact_ok} of {len(rows)} cases.", "",
+             "Entry and exit separated (independent code, similarity relation): diffuse = the fast model's "
+             "Fresnel-weighted diffuse transmission, collimated/normal = smooth surface, light in along and "
+             "radiance out along the normal:", "", *_decomposition_table(rows, decomposition), "",
              "**Which to pick**: `fast` for detector benchmarks, datasets and comparisons between designs, where "
-             "contrast enters through its ranking and a near-constant scale factor; `exact` where the absolute vein "
-             "contrast under collimated or directional light is the result (contrast studies against measurements, "
+             "contrast enters through its ranking (the fast model scales every case's contrast by a similar "
+             "factor); `exact` where the absolute vein contrast of a glossy skin seen along the normal is the "
+             "result (contrast studies against measurements, "
              f"detection thresholds in absolute contrast), at ~{cost:.0f}× the samples per pixel of `fast` for the "
              "same contrast noise (measured here)."]
     return "\n".join(lines) + "\n"
@@ -197,8 +239,8 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=6, help="veinbench renders (seeds) per camera")
     parser.add_argument("--seed", type=int, default=2026)
     parser.add_argument("--cases", type=int, nargs="*", help="indices into CASES (default: all)")
-    parser.add_argument("--full-g-packets", type=int, default=1_000_000, help="independent packets, full-g case")
-    parser.add_argument("--full-g-spp", type=int, default=1024, help="veinbench samples per pixel, full-g case")
+    parser.add_argument("--full-g-packets", type=int, default=600_000, help="independent packets, full-g case")
+    parser.add_argument("--full-g-spp", type=int, default=512, help="veinbench samples per pixel, full-g case")
     args = parser.parse_args(argv)
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
@@ -207,24 +249,30 @@ def main(argv=None) -> int:
     rows = []
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                   TimeElapsedColumn()) as bar:
-        task = bar.add_task("vein contrast", total=(len(chosen) + len(FULL_G_CASES)) * (2 * 10 + 2 * args.repeats))
+        task = bar.add_task("vein contrast", total=(len(chosen) + len(FULL_G_CASES)) * (2 * 10 + 2 * args.repeats)
+                            + len(DECOMPOSITION_CASES) * 10 * len(DECOMPOSITION_MODELS))
         advance = lambda n=1: bar.advance(task, n)  # noqa: E731
         for k, (band, depth, radius) in enumerate(chosen):
             bar.update(task, description=f"{band:g} nm, axis {depth:g} mm")
             rows.append(run_case(band, depth, radius, args.packets, args.spp, args.exact_spp, args.repeats,
                                  args.seed + 100 * k, advance))
+        decomposition = []
+        for k, (band, depth, radius) in enumerate(DECOMPOSITION_CASES):
+            bar.update(task, description=f"{band:g} nm, axis {depth:g} mm, entry/exit")
+            decomposition.append(decompose(band, depth, radius, args.packets, args.seed + 2000 + 100 * k, advance))
         full_g = []
         for k, (band, depth, radius) in enumerate(FULL_G_CASES):
             bar.update(task, description=f"{band:g} nm, axis {depth:g} mm, full g")
             full_g.append(run_case(band, depth, radius, args.full_g_packets, args.full_g_spp, args.full_g_spp,
                                    args.repeats, args.seed + 1000 + 100 * k, advance, similarity=False))
     seconds = time.perf_counter() - start
-    text = report(rows, full_g, args, seconds)
+    text = report(rows, full_g, decomposition, args, seconds)
     RESULTS.mkdir(exist_ok=True)
     write_text(RESULTS / "vein_contrast_validation.md", text)
     write_json(RESULTS / "vein_contrast_validation.json", {
         "command": "python -m benchmark.vein_contrast_validation", "arguments": vars(args),
-        "code_version": code_version(), "seconds": seconds, "cases": rows, "full_g_cases": full_g})
+        "code_version": code_version(), "seconds": seconds, "cases": rows, "full_g_cases": full_g,
+        "entry_exit_decomposition": decomposition})
     print(text)
     return 0
 

@@ -89,3 +89,17 @@ class FastSurface:
     def exit(self, cos_b: np.ndarray):
         t_b = 1 - fresnel_reflectance(cos_b, self.n_skin, 1.0)[0]
         return t_b * self.t_cam / (math.pi * self.tbar_air), np.zeros(len(cos_b), int), 1 - t_b
+
+
+class MixedSurface:
+    """Entry of one surface model with the exit of another (to separate what each contributes)."""
+
+    def __init__(self, entry, exit):
+        self.entry, self.exit_model = entry, exit
+        self.channels = exit.channels
+
+    def enter(self, count: int, rng: np.random.Generator):
+        return self.entry.enter(count, rng)
+
+    def exit(self, cos_b: np.ndarray):
+        return self.exit_model.exit(cos_b)
