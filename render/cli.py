@@ -45,6 +45,9 @@ def register(subparsers) -> None:
     render.add_argument("--camera", default=None, help="render only this camera (default: all)")
     render.add_argument("--interface", choices=("fast", "exact"), default=None, help="skin interface (default: the scene's)")
     render.add_argument("--seed", type=int, default=None, help="random seed (default: the scene's)")
+    render.add_argument("--estimator", choices=("reference", "kernel"), default="reference",
+                        help="image estimator: the brute-force walk (reference) or the skin tables reused by every "
+                             "pixel (kernel: fast interface only; --spp is then sub-pixel samples, default 4)")
     render.set_defaults(func=_run_render)
 
 
@@ -67,7 +70,7 @@ def _run_render(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     import scenes
-    from render.image import CameraRenderer
+    from render.estimators import camera_renderer
     from render.io import preview, write_exr, write_json, write_png
     from render.provenance import code_version
 
@@ -86,7 +89,7 @@ def _run_render(args: argparse.Namespace) -> int:
               "units": {"radiance": "W m^-2 sr^-1", "length": "mm", "wavelength": "nm"}, "cameras": {}}
     for camera in cameras:
         camera = scaled_camera(camera, args.scale)
-        renderer = CameraRenderer(scene, camera, interface=args.interface)
+        renderer = camera_renderer(scene, camera, args.estimator, interface=args.interface)
         image = renderer.render_band(args.band, spp=args.spp, seed=args.seed, progress=True)
         stem = f"{camera.name}_{args.band:g}nm"
         write_exr(out / f"{stem}.exr", {"radiance": image.radiance, "stderr": image.stderr,

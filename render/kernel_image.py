@@ -241,7 +241,7 @@ class KernelRenderer(CameraRenderer):
     def render_band(self, band_nm: float, spp: int | None = None, seed: int | None = None,
                     progress: bool = False, optics: RegionOptics | None = None) -> BandImage:
         """Render one band (nm) with `spp` sub-pixel samples (default 4) and the tables' budgets."""
-        spp = spp or 4
+        spp = 4 if spp is None else spp
         seed = self.scene.render.seed if seed is None else seed
         if not (isinstance(spp, int) and 1 <= spp <= 1024):
             raise ValueError(f"spp: the kernel estimator takes 1 to 1024 sub-pixel samples, got {spp!r}")
