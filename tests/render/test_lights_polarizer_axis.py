@@ -15,6 +15,7 @@ from render.lights import polarizer_axis
     ((0.0, 0.0, -1.0), 90.0, (0.0, -1.0, 0.0)),         # turned by 90° about the beam: d × x
     ((0.6, 0.0, -0.8), 0.0, (0.8, 0.0, 0.6)),           # tilted in x-z: x projected across the beam
     ((1.0, 0.0, 0.0), 0.0, (0.0, 1.0, 0.0)),            # along x: world y instead
+    ((0.995, 0.0, math.sqrt(1 - 0.995**2)), 0.0, (0.0, 1.0, 0.0)),  # within 0.99 of x: world y too
     ((0.0, 0.8, -0.6), 30.0, None),                     # any beam: unit, across it
 ])
 def test_axis_is_world_x_projected_across_the_beam_then_turned(direction, angle_deg, expected):
