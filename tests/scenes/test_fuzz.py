@@ -20,8 +20,9 @@ from scenes.fields import POSITION_LIMIT_MM
 from scenes.presets import read_scene_data
 
 CI_MUTATIONS = 2000
-#: Accepted scene mutants rendered in CI (the first ones in mutation order, so every preset target
-#: is among them); each costs ~0.3 s once its kernels are compiled, the first of a preset ~15 s.
+#: Accepted scene mutants rendered in CI: the first ones in mutation order, which (seed 0) come from
+#: 11 of the 20 targets and render every shipped preset at least once. Measured on the shared 2-core machine: the whole CI fuzz takes
+#: 18 s with Dr.Jit's kernel cache warm, 116 s cold (kernel compiles, ~1 min of CPU).
 CI_RENDERS = 12
 
 
