@@ -199,5 +199,43 @@ def test_table_radiance_is_the_closed_form_sum_over_every_diode():
         r = ratio[:, quarter][table[:, quarter]]
         se = r.std(ddof=1) / math.sqrt(r.size)
         assert abs(r.mean() - 1) <= 0.005 + K_SIGMA * se, (quarter[0], r.mean(), se)
+    # the skin patch returns at most what a white Lambertian surface would of its irradiance (π L ≤ E)
+    irradiance = sum(i0 * max(-(p / np.linalg.norm(p)) @ axis, 0) ** m * p[2] / np.linalg.norm(p) ** 3
+                     for p, axis, i0, m in _diodes()) * 1e6  # W/m² at the origin
+    patch = image.subsurface[~table & (image.subsurface > 0)]
+    assert patch.size > 0 and math.pi * patch.mean() < irradiance, (math.pi * patch.mean(), irradiance)
     left, right = expected[:, :12].mean(), expected[:, -12:].mean()
     assert max(left / right, right / left) > 1.2  # a gradient (measured 1.29): a wrong falloff law would show
+
+
+def test_the_flank_of_a_forearm_turned_away_from_the_led_stays_dark():
+    """A 40 mm-radius forearm lit by one diode level with its axis, 150 mm to the +x side: skin on
+    the −x flank (surface point x < −15 mm) faces away from the diode and is lit only by light
+    that diffused round from the lit side, which is nothing over 15+ mm of skin (< 1e-3 of the lit
+    flank's mean), and no pixel returns more than a white Lambertian surface at the diode's
+    closest approach would (π L ≤ I/d²). Planar scenes cannot test this: they refuse a diode
+    below the skin's plane.
+
+    Guards against (a survivor of benchmark/mutation on render/lights.py) light from below a
+    surface point's horizon counted there: `irradiance_sum`'s
+    `dr.select(cos_a > 0, weight_fn(direction, cos_a) * e, 0.0)` → `..., 1.0)`."""
+    from render.truth import camera_truth
+
+    led = {"name": "side", "positions_mm": [[150.0, 0.0, -40.0]], "aim_point_mm": [0.0, 0.0, -40.0],
+           "peak_nm": 940.0, "fwhm_nm": 40.0, "radiant_intensity_mW_sr": 100.0, "half_angle_deg": 30.0}
+    camera = {"name": "c", "kind": "nir", "width_px": 32, "height_px": 8, "fx": 64.0, "fy": 64.0, "cx": 15.5,
+              "cy": 3.5, "sensor": "firefly_mv_stereo", "exposure_s": 0.01, "position_mm": [0.0, 0.0, 200.0],
+              "look_at_mm": [0.0, 0.0, 0.0], "up": [0.0, 1.0, 0.0]}
+    scene = scenes.Scene.from_data({
+        "name": "forearm", "site": {"kind": "forearm", "region": "forearm_anterior", "radius_mm": 40.0,
+                                    "length_mm": 200.0},
+        "demographics": {"fitzpatrick": 2, "bmi": 25.0}, "leds": [led], "cameras": [camera],
+        "render": {"bands_nm": [940.0], "spp": 16, "similarity": True}})
+    image = CameraRenderer(scene, scene.cameras[0]).render_band(940.0, spp=16, seed=9)
+    x = camera_truth(scene, scene.cameras[0]).surface_point_mm[..., 0]
+    away, lit = np.isfinite(x) & (x < -15.0), np.isfinite(x) & (x > 15.0)
+    assert away.sum() >= 8 and lit.sum() >= 8
+    assert image.subsurface[away].max() < 1e-3 * image.subsurface[lit].mean(), (
+        image.subsurface[away].max(), image.subsurface[lit].mean())
+    closest_mm = 150.0 - 40.0
+    assert math.pi * image.subsurface.max() < 0.1 / closest_mm ** 2 * 1e6  # I = 0.1 W/sr, W/m²

@@ -1,7 +1,8 @@
-"""`render.lights.polarizer_axis`: the documented convention (NOTES.md, scenes) that a polariser's
-angle is measured from the world x axis projected across the beam (world y for a beam along x).
-The image tests cannot see a change of reference axis when LED and camera polarisers change
-together (parallel stays parallel), so the convention is checked here on known beams."""
+"""`render.lights`: the polariser-axis convention and the one polariser state of a rig. NOTES.md and
+the scenes say a polariser's angle is measured from the world x axis projected across the beam
+(world y for a beam along x). The image tests cannot see a change of reference axis when LED and
+camera polarisers change together (parallel stays parallel), so the convention is checked here on
+known beams."""
 import math
 
 import numpy as np
@@ -28,3 +29,17 @@ def test_axis_is_world_x_projected_across_the_beam_then_turned(direction, angle_
         e1 = np.array([1.0, 0.0, 0.0]) - d[0] * d
         e1 /= np.linalg.norm(e1)
         assert axis @ e1 == pytest.approx(math.cos(math.radians(angle_deg)))
+
+
+def test_mixed_polarised_and_unpolarised_arrays_are_refused():
+    """`PointLights` carries one polariser state for all diodes: a polarised and an unpolarised
+    array together are refused (the scene refuses them too, but the renderer may get arrays directly)."""
+    from render.lights import PointLights
+    from scenes.rig import LedArray
+
+    base = {"name": "a", "positions_mm": [[0.0, 0.0, 100.0]], "aim_point_mm": [0.0, 0.0, 0.0], "peak_nm": 940.0,
+            "fwhm_nm": 40.0, "radiant_intensity_mW_sr": 10.0, "half_angle_deg": 30.0}
+    arrays = [LedArray(**base, polarizer_deg=0.0), LedArray(**{**base, "name": "b"})]
+    with pytest.raises(ValueError, match=r"leds\[\*\]\.polarizer_deg"):
+        PointLights.from_led_arrays(arrays)
+    assert PointLights.from_led_arrays(arrays[:1]).polarizer_axes.shape == (1, 3)
