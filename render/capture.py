@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from render.estimators import camera_renderer
 from render.image import CameraRenderer, camera_model
 from render.lights import PointLights
 from render.provenance import code_version
@@ -130,12 +131,12 @@ def integration_register(tof: TofCamera, exposure_s: float, name: str) -> int:
 
 
 def tof_renderer(scene: Scene, camera: Camera, radiant_intensity_w_sr: float, half_angle_deg: float,
-                 modulation_frequency_hz: float) -> CameraRenderer:
+                 modulation_frequency_hz: float, estimator: str = "reference") -> CameraRenderer:
     """A renderer of `camera` lit only by its own modulated source, a point on the camera centre aimed
     along its optical axis (on-axis intensity W/sr, cos^m beam of the given half angle, degrees), with
-    phasors at `modulation_frequency_hz` (Hz)."""
+    phasors at `modulation_frequency_hz` (Hz), by the named image estimator (`render.estimators`)."""
     lights = PointLights.single(camera.position_mm, camera.extrinsics()[0][2], radiant_intensity_w_sr, half_angle_deg)
-    return CameraRenderer(scene, camera, lights=lights, f_mod_hz=modulation_frequency_hz)
+    return camera_renderer(scene, camera, estimator, lights=lights, f_mod_hz=modulation_frequency_hz)
 
 
 def cap_phasor(dc: np.ndarray, re: np.ndarray, im: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -157,9 +158,10 @@ def _seeds(seed: int, n_cameras: int) -> tuple[list[np.random.SeedSequence], np.
 
 
 def capture(scene: Scene, seed: int, spp: int | None = None, cameras: list[str] | None = None, progress: bool = False,
-            n_control_points: int = 10) -> SceneCapture:
+            n_control_points: int = 10, estimator: str = "reference") -> SceneCapture:
     """Render and expose every camera of `scene` (or the named subset) with `spp` samples per pixel
-    (default: the scene's); see the module docstring."""
+    (default: the scene's; for the `kernel` estimator, sub-pixel samples, default 4) by the named
+    image estimator (`render.estimators`); see the module docstring."""
     start = time.perf_counter()
     every = scene.all_cameras()
     names = [c.name for c in every]
@@ -174,7 +176,7 @@ def capture(scene: Scene, seed: int, spp: int | None = None, cameras: list[str] 
         if camera.name not in wanted:
             continue
         result = _capture_camera(scene, camera, n_bands, render_seeds[index], np.random.default_rng(noise_seeds[index]),
-                                 spp, progress)
+                                 spp, progress, estimator)
         interactions += result.stats["interactions"]
         results[camera.name] = result
     points = control_points(scene, {name: r.truth for name, r in results.items()}, n_control_points, point_seed)
@@ -184,18 +186,18 @@ def capture(scene: Scene, seed: int, spp: int | None = None, cameras: list[str] 
 
 
 def _capture_camera(scene: Scene, camera: Camera, n_bands: int, render_seed: np.random.SeedSequence,
-                    rng: np.random.Generator, spp: int | None, progress: bool) -> CameraCapture:
+                    rng: np.random.Generator, spp: int | None, progress: bool, estimator: str) -> CameraCapture:
     sensor = camera_sensor(scene, camera)
     tof = isinstance(sensor, TofCamera)
     if tof:
         register = integration_register(sensor, camera.exposure_s, camera.name)
         spectrum = sensor.illumination.spectrum
         renderer = tof_renderer(scene, camera, sensor.illumination.radiant_intensity_w_sr,
-                                sensor.illumination.half_angle_deg, sensor.modulation_frequency_hz)
+                                sensor.illumination.half_angle_deg, sensor.modulation_frequency_hz, estimator)
     else:
         sensor.emva.check_exposure(camera.exposure_s, sensor.emva.gain_min)
         spectrum = scene_led_spectrum(scene)
-        renderer = CameraRenderer(scene, camera)
+        renderer = camera_renderer(scene, camera, estimator)
     bands = quadrature_bands(spectrum, sensor.filter, sensor.emva.qe, n_bands)
     weights = band_weights(bands, spectrum, sensor.filter, sensor.emva.qe)
     check_response(bands, weights, sensor, camera.name)
