@@ -38,7 +38,7 @@ from scipy.signal import fftconvolve
 
 from render.backend import dr, mi
 from render.image import PER_MM2_TO_PER_M2, BandImage, CameraRenderer
-from render.kernel_tally import Kernel, VeinProfile, tally_edge_profile, tally_kernel, tally_vein_profile
+from render.kernel_tally import Kernel, VeinProfile, VeinSpec, tally_edge_profile, tally_kernel, tally_vein_profiles
 from render.surface_chart import SurfaceChart
 from render.walk import RegionOptics
 
@@ -157,20 +157,24 @@ class KernelRenderer(CameraRenderer):
         edge = None
         edges_mm = edge_bin_edges(s)
         if grid is not None and min(float(d.min()) for d in self._edge_distances(*grid.coordinates())) < edges_mm[-1]:
-            edge = tally_edge_profile(self.stack, optics, 0 if self.stack.kind == "planar" else 1, self.surface, s.profile_photons_per_bin // s.batches, edges_mm, s.batches,
-                                      seed + 999, self.scene.render.max_depth, self.f_mod_hz)
+            edge = tally_edge_profile(self.stack, optics, 0 if self.stack.kind == "planar" else 1, self.surface,
+                                      s.profile_photons_per_bin // s.batches, edges_mm, s.batches, seed + 999,
+                                      self.scene.render.max_depth, self.f_mod_hz)
         n_l = self.stack.n_layers
-        profiles = []
+        specs, owner = [], []
         for v, (tube, (_, _, depth)) in enumerate(zip(self.stack.veins, self._vein_depths())):
             blood = tuple(float(np.asarray(a)[n_l + v]) for a in (optics.mua_mm, optics.mus_mm, optics.g, optics.n))
-            edges = profile_bin_edges(tube.radius_mm, s)
-            per_vein = []
-            for k, h in enumerate(self._depth_nodes(depth)):
-                per_vein.append(tally_vein_profile(
-                    self.stack, optics, blood, tube.layer, float(h), tube.radius_mm,
-                    reference, self.surface, s.profile_photons_per_bin // s.batches,
-                    edges, s.batches, seed + 1000 * (v + 1) + k, self.scene.render.max_depth, self.f_mod_hz))
-            profiles.append(per_vein)
+            for h in self._depth_nodes(depth):
+                specs.append(VeinSpec(blood, tube.layer, float(h), tube.radius_mm))
+                owner.append(v)
+        profiles = [[] for _ in self.stack.veins]
+        if specs:
+            widest = max(tube.radius_mm for tube in self.stack.veins)
+            tallied = tally_vein_profiles(self.stack, optics, specs, reference, self.surface,
+                                          s.profile_photons_per_bin // s.batches, profile_bin_edges(widest, s),
+                                          s.batches, seed + 1000, self.scene.render.max_depth, self.f_mod_hz)
+            for v, profile in zip(owner, tallied):
+                profiles[v].append(profile)
         return kernel, profiles, edge
 
     # -- fields on the chart grid ----------------------------------------------------------------

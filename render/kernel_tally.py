@@ -160,16 +160,16 @@ def tally_kernel(stack: LayerStack, optics: RegionOptics, surface, photons: int,
     return Kernel(np.stack(density), cell_mm, np.array(beyond), interactions, per_batch * batches)
 
 
-def _twin_profile(pair: tuple[LayerStack, LayerStack], coefficients: tuple[list, list], clip, surface,
-                  photons_per_bin: int, edges_mm: np.ndarray, position, batches: int, seed: int, max_depth: int,
-                  f_mod_hz: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int]:
-    """Mean total score per photon, per batch and distance bin, in the `pair` of stacks (perturbed,
-    reference) walked with the same random numbers: (bin centres, perturbed, reference, events,
-    paths). `position(d)` gives the chart launch point (u, v) at distance d; `clip` bounds the
-    reference walk's exits."""
+def _twin_profiles(perturbed: list[tuple[LayerStack, list]], reference: tuple[LayerStack, list], clip, surface,
+                   photons_per_bin: int, edges_mm: np.ndarray, position, batches: int, seed: int, max_depth: int,
+                   f_mod_hz: float) -> tuple[np.ndarray, list[np.ndarray], np.ndarray, int, int]:
+    """Mean total score per photon, per batch and distance bin, of the same photons walked through
+    each perturbed (stack, coefficients) and once through the reference one: (bin centres, one
+    (batches, bins) array per perturbed stack, the reference's, events, paths). `position(d)` gives
+    the chart launch point (u, v) at distance d; `clip` bounds the reference walk's exits."""
     k_mod = 2 * math.pi * f_mod_hz / 299_792_458_000.0
     walkers = []
-    for st, coeff, bound in zip(pair, coefficients, (None, clip)):
+    for (st, coeff), bound in zip([*perturbed, reference], [None] * len(perturbed) + [clip]):
         geometry = Geometry(st)
         walkers.append(Walker(geometry, RegionOptics.for_geometry(geometry, *coeff),
                               _TallyExit(surface, st.kind, st.radius_mm, k_mod, clip=bound), max_depth=max_depth,
@@ -179,22 +179,22 @@ def _twin_profile(pair: tuple[LayerStack, LayerStack], coefficients: tuple[list,
     lower = mi.Float(edges_mm[:-1].astype(np.float32))
     widths = mi.Float(np.diff(edges_mm).astype(np.float32))
     n = bins * photons_per_bin
-    perturbed, reference, interactions = [], [], 0
+    kind, radius = reference[0].kind, reference[0].radius_mm
+    means = [[] for _ in walkers]
+    interactions = 0
     for b in range(batches):
         pid = dr.arange(mi.UInt32, n) // photons_per_bin
         jitter = mi.PCG32(size=n, initstate=dr.opaque(mi.UInt64, (seed * 7_919 + b) % 2**64),
                           initseq=dr.arange(mi.UInt64, n)).next_float32()
         u, v = position(dr.gather(mi.Float, lower, pid) + jitter * dr.gather(mi.Float, widths, pid))
-        sums = []
-        for walker in walkers:  # the same photons in both stacks
-            photons_b = _launch(surface, pair[1].kind, pair[1].radius_mm, u, n, seed * 1_000_003 + 17 * b + 5, pid, v)
-            totals = walker.run(photons_b, n_outputs=bins)
+        for walker, out in zip(walkers, means):  # the same photons in every stack
+            totals = walker.run(_launch(surface, kind, radius, u, n, seed * 1_000_003 + 17 * b + 5, pid, v),
+                                n_outputs=bins)
             interactions += totals.interactions
-            sums.append(totals.top_re + 1j * totals.top_im if k_mod else totals.top)
-        perturbed.append(sums[0] / photons_per_bin)
-        reference.append(sums[1] / photons_per_bin)
+            out.append((totals.top_re + 1j * totals.top_im if k_mod else totals.top) / photons_per_bin)
     centres = 0.5 * (edges_mm[:-1] + edges_mm[1:])
-    return centres, np.stack(perturbed), np.stack(reference), interactions, 2 * n * batches
+    arrays = [np.stack(m) for m in means]
+    return centres, arrays[:-1], arrays[-1], interactions, len(walkers) * n * batches
 
 
 def _layer_coefficients(optics: RegionOptics, n_layers: int, extra=None) -> list:
@@ -204,23 +204,38 @@ def _layer_coefficients(optics: RegionOptics, n_layers: int, extra=None) -> list
     return [np.r_[np.asarray(a)[:n_layers], [v]] for a, v in zip(arrays, extra)]
 
 
-def tally_vein_profile(stack: LayerStack, optics: RegionOptics, vein_optics: tuple[float, float, float, float],
-                       layer: int, depth_mm: float, radius_mm: float, reference_total: complex, surface,
-                       photons_per_bin: int, edges_mm: np.ndarray, batches: int, seed: int, max_depth: int,
-                       f_mod_hz: float = 0.0) -> VeinProfile:
-    """S(d) of a straight vein along v (axis `depth_mm` below the surface, in layer `layer`, blood
-    optics `vein_optics` = (μa, μs, g, n)) in the distance bins `edges_mm`, from `photons_per_bin`
-    photons per bin and batch entering uniformly within the bin; `reference_total` is the kernel's
-    total T (complex with TOF). Values are assigned to the bin centres."""
+@dataclass(frozen=True)
+class VeinSpec:
+    """A straight vein of a profile tally: blood optics (μa, μs mm⁻¹, g, n), the layer that holds
+    it, the depth of its axis below the surface and its radius (mm)."""
+
+    optics: tuple[float, float, float, float]
+    layer: int
+    depth_mm: float
+    radius_mm: float
+
+
+def tally_vein_profiles(stack: LayerStack, optics: RegionOptics, veins: list[VeinSpec], reference_total: complex,
+                        surface, photons_per_bin: int, edges_mm: np.ndarray, batches: int, seed: int, max_depth: int,
+                        f_mod_hz: float = 0.0) -> list[VeinProfile]:
+    """S(d) of each straight vein along v in the distance bins `edges_mm` (values at the bin
+    centres), from `photons_per_bin` photons per bin and batch entering uniformly within the bin.
+    The same photons walk every vein's stack and, once, the vein-free one; `reference_total` is the
+    kernel's total T (complex with TOF)."""
     free = _vein_free(stack)
     n_l = free.n_layers
-    ends = [[0.0, -PROFILE_TUBE_HALF_LENGTH_MM, -depth_mm], [0.0, PROFILE_TUBE_HALF_LENGTH_MM, -depth_mm]]
-    veined = LayerStack(free.bottoms_mm, kind=free.kind, radius_mm=free.radius_mm, half_extent_mm=None,
-                        veins=(VeinTube(np.array(ends), radius_mm, layer),))
-    centres, with_vein, without, interactions, paths = _twin_profile(
-        (veined, free), (_layer_coefficients(optics, n_l, vein_optics), _layer_coefficients(optics, n_l)), None,
-        surface, photons_per_bin, edges_mm, lambda d: (d, mi.Float(0.0)), batches, seed, max_depth, f_mod_hz)
-    return VeinProfile(centres, 1 + (with_vein - without) / reference_total, depth_mm, radius_mm, interactions, paths)
+    perturbed = []
+    for vein in veins:
+        ends = [[0.0, -PROFILE_TUBE_HALF_LENGTH_MM, -vein.depth_mm], [0.0, PROFILE_TUBE_HALF_LENGTH_MM, -vein.depth_mm]]
+        veined = LayerStack(free.bottoms_mm, kind=free.kind, radius_mm=free.radius_mm, half_extent_mm=None,
+                            veins=(VeinTube(np.array(ends), vein.radius_mm, vein.layer),))
+        perturbed.append((veined, _layer_coefficients(optics, n_l, vein.optics)))
+    centres, with_vein, without, interactions, paths = _twin_profiles(
+        perturbed, (free, _layer_coefficients(optics, n_l)), None, surface, photons_per_bin, edges_mm,
+        lambda d: (d, mi.Float(0.0)), batches, seed, max_depth, f_mod_hz)
+    share = interactions // max(len(veins), 1), paths // max(len(veins), 1)
+    return [VeinProfile(centres, 1 + (w - without) / reference_total, v.depth_mm, v.radius_mm, *share)
+            for v, w in zip(veins, with_vein)]
 
 
 def tally_edge_profile(stack: LayerStack, optics: RegionOptics, axis: int, surface,
@@ -241,7 +256,7 @@ def tally_edge_profile(stack: LayerStack, optics: RegionOptics, axis: int, surfa
     edged = LayerStack(free.bottoms_mm, kind=free.kind, radius_mm=free.radius_mm, half_extent_mm=extent)
     coeff = _layer_coefficients(optics, n_l)
     position = (lambda e: (bound - e, mi.Float(0.0))) if axis == 0 else (lambda e: (mi.Float(0.0), bound - e))
-    centres, edged_total, cut_total, interactions, paths = _twin_profile(
-        (edged, free), (coeff, coeff), (axis, bound), surface, photons_per_bin, edges_mm, position, batches, seed,
+    centres, (edged_total,), cut_total, interactions, paths = _twin_profiles(
+        [(edged, coeff)], (free, coeff), (axis, bound), surface, photons_per_bin, edges_mm, position, batches, seed,
         max_depth, f_mod_hz)
     return VeinProfile(centres, edged_total / cut_total, 0.0, 0.0, interactions, paths)
