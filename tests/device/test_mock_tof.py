@@ -1,5 +1,5 @@
 """The mock TOF camera (paper 1's SR4000) measures rendered light: skin is seen too far by the
-subsurface path, as `render.capture` measures it; xyz follows the distance and the calibration;
+subsurface path, as an independent Monte Carlo predicts; xyz follows the distance and the calibration;
 the amplitude grows with the integration time until taps saturate; frame faults behave as for
 the mock NIR cameras, on the simulated clock.
 
@@ -13,6 +13,7 @@ import pytest
 import yaml
 
 import scenes
+from benchmark.independent_mc.tof import tof_skin_bias_mm
 from device.backends import build_devices
 from device.clock import SimClock
 from device.config import PRESET_DIR, TofSettings, load_config
@@ -22,7 +23,7 @@ from device.mock.injector import FaultInjector
 from device.mock.render_cache import RenderCache, TofLighting, render_key
 from device.mock.tof import BYTES_PER_PIXEL, MockTofCamera
 from device.mock.world import World
-from render.capture import capture
+from render.sensors import load_sensor
 from render.truth import camera_truth
 
 K_SIGMA = 4.0
@@ -71,13 +72,13 @@ def test_skin_is_measured_deeper_than_its_surface_by_the_rendered_subsurface_bia
     depth_bias, depth_se = mean_and_se(frame.depth_mm - truth.surface_depth_mm)
     radial = np.linalg.norm(truth.surface_point_mm - np.array(CAMERA["position_mm"]), axis=-1)
     bias, se = mean_and_se(frame.distance_mm - radial)
-    # the same scene through render.capture's TOF path (independent render and noise seeds)
-    reference = capture(scene, seed=11, spp=SPP, n_control_points=0).cameras["tof"].tof
-    ref_bias, ref_se = mean_and_se(reference.distance_mm - radial)
+    # against the independent Monte Carlo (benchmark.independent_mc: NumPy, no renderer code), not
+    # against render.capture, which shares the mock's code path
+    reference = tof_skin_bias_mm(scene, 850.0, load_sensor("sr4000").modulation_frequency_hz, packets=12_000, seed=11)
     print(f"\nmock TOF skin bias at 850 nm, 1 m: depth {depth_bias:.2f} ± {depth_se:.2f} mm, radial {bias:.2f} ± "
-          f"{se:.2f} mm; render.capture {ref_bias:.2f} ± {ref_se:.2f} mm")
+          f"{se:.2f} mm; independent Monte Carlo {reference.bias_mm:.2f} ± {reference.bias_se_mm:.2f} mm")
     assert depth_bias > 10 * depth_se  # deeper than the true surface, far beyond the noise
-    assert abs(bias - ref_bias) < K_SIGMA * math.hypot(se, ref_se)
+    assert abs(bias - reference.bias_mm) <= max(0.6, 3 * math.hypot(se, reference.bias_se_mm))
 
 
 def test_xyz_follows_the_distance_along_each_calibrated_pixel_ray(scene, tof_cache):
