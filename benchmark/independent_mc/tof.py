@@ -11,7 +11,10 @@ which tends to the weighted mean s/2 only as k s → 0. Here: P_sub = the mean o
 fast-model exit score × e^{iks} (radiance per unit irradiance, `surfaces.FastSurface`, tissue in
 full anisotropy), plus the glare of the rough (GGX α) surface on the normal with the light on the
 normal, L_glare/E = F(0) D(n) G / (4 cos θi cos θo) = F(0) / (4π α²) (D(n) = 1/(π α²) and Smith's
-G = 1 at normal incidence), at s = 0.
+G = 1 at normal incidence), at s = 0. `model="smooth"` replaces the fast model by a smooth
+Fresnel surface under collimated light, the return being the radiance leaving along the normal
+(`walk`'s vertical next-event estimation); its mirror glare is not a finite radiance, so the glare
+term is left out there (`bias_mm` = `bias_no_glare_mm`).
 """
 from __future__ import annotations
 
@@ -22,7 +25,7 @@ import numpy as np
 
 from benchmark.independent_mc.optics import fresnel_reflectance
 from benchmark.independent_mc.scene_medium import scene_medium
-from benchmark.independent_mc.surfaces import FastSurface
+from benchmark.independent_mc.surfaces import FastSurface, SmoothSurface
 from benchmark.independent_mc.tallies import PhasorTally
 from benchmark.independent_mc.walk import walk
 
@@ -51,18 +54,23 @@ def glare_per_irradiance(n_skin: float, roughness: float) -> float:
 
 
 def tof_skin_bias_mm(scene, band_nm: float = 850.0, modulation_frequency_hz: float = 30e6, packets: int = 200_000,
-                     seed: int = 0, batches: int = 10, roughness: float = 0.3, max_events: int = 1_000_000) -> TofBias:
+                     seed: int = 0, batches: int = 10, roughness: float = 0.3, max_events: int = 1_000_000,
+                     model: str = "fast") -> TofBias:
     """Expected TOF distance bias (mm) of the planar scene's layers (no veins) at `band_nm` (nm), for a
     camera and source on the normal (see the module docstring)."""
+    if model not in ("fast", "smooth"):
+        raise ValueError(f"model: must be 'fast' or 'smooth', got {model!r}")
     medium = scene_medium(scene, band_nm, with_vein=False)
-    surface = FastSurface(medium.n[0])
+    smooth = model == "smooth"
+    surface = SmoothSurface(medium.n[0], cone_edges_deg=(0.0, 15.0)) if smooth else FastSurface(medium.n[0])
     k = 2 * math.pi * modulation_frequency_hz / SPEED_OF_LIGHT_MM_S
-    glare = glare_per_irradiance(medium.n[0], roughness)
+    glare = 0.0 if smooth else glare_per_irradiance(medium.n[0], roughness)
     per = packets // batches
     rows = []
     for child in np.random.SeedSequence(seed).spawn(batches):
         tally = PhasorTally(k)
-        walk(medium, surface, np.zeros(per), np.random.default_rng(child), tally, max_events=max_events)
+        walk(medium, surface, np.zeros(per), np.random.default_rng(child), tally, max_events=max_events,
+             nee_up=smooth)
         rows.append((tally.dc / per, tally.re / per, tally.im / per, tally.optical / per))
     dc, re, im, opt = np.array(rows).T
 
