@@ -79,7 +79,9 @@ class SkinSurface:
         self.n = float(n_skin)
         self._n = dr.opaque(mi.Float, self.n)
         self._tbar_air = dr.opaque(mi.Float, hemispherical_transmittance(self.n))
-        self._tbar_skin = dr.opaque(mi.Float, hemispherical_transmittance(1.0 / self.n))
+        # n_A² T̄_A = n_B² T̄_B (reciprocity) gives the skin side exactly; integrating it directly
+        # would meet the kink at the critical angle (64 nodes: −1.6 % to +1.0 % for n 1.37–1.50)
+        self._tbar_skin = dr.opaque(mi.Float, hemispherical_transmittance(self.n) / self.n ** 2)
         if self.mode == "exact":
             self.bsdf = mi.load_dict({"type": "roughdielectric", "distribution": "ggx",
                                       "alpha": self.roughness, "int_ior": self.n, "ext_ior": 1.0})
