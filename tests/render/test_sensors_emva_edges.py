@@ -1,8 +1,13 @@
-"""EMVA 1288 parameter edges that the statistical tests cannot see (mutants that survived
+"""EMVA 1288 edges that the statistical tests did not see (mutants that survived
 `python -m benchmark.mutation` on render/sensors/emva.py, results/mutation.md): the exposure range
-is inclusive up to a 1e-9 relative slack for exposures computed in floating point, and the pattern
-seed stays below 2^63 − 1 so that a stereo pair's right camera (seed + 1) is a valid int64 seed.
+is inclusive up to a 1e-9 relative slack for exposures computed in floating point; the pattern
+seed stays below 2^63 − 1 so that a stereo pair's right camera (seed + 1) is a valid int64 seed;
+saturation starts at exactly the full-well count (a Poisson reference) or at the ADC's top code;
+PRNU is a gain of mean 1 and relative spread `prnu_fraction`.
 """
+import math
+
+import numpy as np
 import pytest
 
 from render.sensors import EmvaParameters, load_sensor
@@ -41,3 +46,45 @@ def test_offset_must_stay_below_the_largest_digital_number_and_equal_ranges_are_
         EmvaParameters(**{**base, "offset_dn": top})
     fixed = EmvaParameters(**{**base, "exposure_max_s": emva.exposure_min_s, "gain_max": emva.gain_min})
     fixed.check_exposure(emva.exposure_min_s, emva.gain_min)
+
+
+def _sensor(**update) -> EmvaParameters:
+    """A test sensor: K = 1 DN/e⁻, 12 bits, no offset, no noise sources but shot noise (and `update`)."""
+    base = load_sensor("goldeye_p032").emva.model_dump()
+    base.update({"system_gain_dn_per_e": 1.0, "bit_depth": 12, "offset_dn": 0.0, "read_noise_e": 0.0,
+                 "dsnu_e": 0.0, "prnu_fraction": 0.0, "dark_current_e_per_s": 0.0, "full_well_e": 1e4,
+                 "gain_min": 1.0, "gain_max": 1.0})
+    base.update(update)
+    return EmvaParameters(**base)
+
+
+def _frame(emva: EmvaParameters, electrons: float, shape=(256, 256), seed: int = 3):
+    from render.sensors.emva import digitise
+
+    return digitise(np.full(shape, electrons), emva, emva.exposure_min_s, 1.0, np.random.default_rng(seed))
+
+
+def test_full_well_is_reached_at_exactly_the_full_well_count():
+    """Full well 10 e⁻, mean 10 e⁻: a pixel is saturated when its Poisson count is ≥ 10, which
+    happens with probability P(N ≥ 10 | 10) = 0.5421 (not P(N > 10) = 0.4170); 65536 pixels give
+    a standard error of 0.002."""
+    _, saturated = _frame(_sensor(full_well_e=10.0), 10.0)
+    p_at_least = 1 - sum(math.exp(-10) * 10**k / math.factorial(k) for k in range(10))
+    assert saturated.mean() == pytest.approx(p_at_least, abs=4 * math.sqrt(p_at_least * (1 - p_at_least) / saturated.size))
+
+
+def test_a_pixel_at_the_largest_digital_number_is_saturated_below_full_well():
+    """K = 1 DN/e⁻, 12 bits: 5000 e⁻ (half the full well) read out at 4095 DN, the ADC's top, and
+    every such pixel is flagged."""
+    dn, saturated = _frame(_sensor(), 5000.0)
+    assert (dn == 4095).all() and saturated.all()
+
+
+def test_prnu_is_a_gain_spread_of_prnu_fraction_about_one():
+    """PRNU 0.2 at 2e5 e⁻ (shot noise 0.2 %): the frame's spatial mean is the signal within 0.5 % and
+    its relative spatial spread is 0.2 within 3 % (EMVA 1288: the gain of each pixel is 1 + PRNU·z)."""
+    emva = _sensor(prnu_fraction=0.2, full_well_e=1e7, bit_depth=16, system_gain_dn_per_e=0.05)
+    dn, _ = _frame(emva, 2e5)
+    signal = dn / (emva.system_gain_dn_per_e * 2e5)
+    assert signal.mean() == pytest.approx(1.0, abs=0.005)
+    assert signal.std() == pytest.approx(0.2, rel=0.03)
