@@ -88,3 +88,25 @@ def test_prnu_is_a_gain_spread_of_prnu_fraction_about_one():
     signal = dn / (emva.system_gain_dn_per_e * 2e5)
     assert signal.mean() == pytest.approx(1.0, abs=0.005)
     assert signal.std() == pytest.approx(0.2, rel=0.03)
+
+
+def test_quantisation_variance_is_that_of_rounding_a_uniform_signal():
+    """EMVA 1288's σ_q² = 1/12 DN²: the variance of x − round(x) for x spread over many codes."""
+    from render.sensors.emva import QUANTISATION_VARIANCE_DN2
+
+    x = np.random.default_rng(5).uniform(0.0, 1000.0, 1_000_000)
+    assert QUANTISATION_VARIANCE_DN2 == pytest.approx(np.var(x - np.rint(x)), rel=0.01)
+
+
+def test_parameters_are_frozen_and_bad_electron_counts_are_refused(emva):
+    """A sensor's parameters cannot change after validation (the fixed patterns and every cached
+    render key depend on them); a NaN or a negative mean electron count is refused on its own."""
+    from pydantic import ValidationError
+    from render.sensors.emva import digitise
+
+    with pytest.raises(ValidationError):
+        emva.read_noise_e = 1.0
+    rng = np.random.default_rng(0)
+    for bad in (np.array([[1.0, np.nan]]), np.array([[1.0, -1.0]])):
+        with pytest.raises(ValueError, match="electrons_mean must be finite and >= 0"):
+            digitise(bad, emva, emva.exposure_min_s, emva.gain_min, rng)
