@@ -110,3 +110,14 @@ def test_parameters_are_frozen_and_bad_electron_counts_are_refused(emva):
     for bad in (np.array([[1.0, np.nan]]), np.array([[1.0, -1.0]])):
         with pytest.raises(ValueError, match="electrons_mean must be finite and >= 0"):
             digitise(bad, emva, emva.exposure_min_s, emva.gain_min, rng)
+
+
+def test_dark_pixels_clip_at_zero_and_extreme_prnu_keeps_gains_non_negative():
+    """With offset 0 and read noise 5 e⁻, a dark frame's negative readings clip to 0 DN (never wrap
+    round the unsigned range, never start at 1): about half the pixels read 0. PRNU 0.45 (the
+    largest allowed) gives some pixels a gain below 0 before clipping; the frame is still valid."""
+    dn, _ = _frame(_sensor(read_noise_e=5.0), 0.0)
+    assert dn.min() == 0 and dn.max() < 100
+    assert abs((dn == 0).mean() - 0.54) < 0.02  # P(5 e⁻ · z < 0.5 DN) = Φ(0.1) = 0.54
+    dn, _ = _frame(_sensor(prnu_fraction=0.45), 1000.0)
+    assert dn.min() == 0 and dn.max() < 4095
