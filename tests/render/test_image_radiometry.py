@@ -239,3 +239,33 @@ def test_the_flank_of_a_forearm_turned_away_from_the_led_stays_dark():
         image.subsurface[away].max(), image.subsurface[lit].mean())
     closest_mm = 150.0 - 40.0
     assert math.pi * image.subsurface.max() < 0.1 / closest_mm ** 2 * 1e6  # I = 0.1 W/sr, W/m²
+    # a time-of-flight render of the same scene: exits that see no diode carry no phase (finite phasors)
+    tof = CameraRenderer(scene, scene.cameras[0], f_mod_hz=30e6).render_band(940.0, spp=4, seed=9)
+    assert np.isfinite(tof.phasor_re).all() and np.isfinite(tof.phasor_im).all()
+
+
+def test_subsurface_light_follows_the_irradiance_of_a_near_narrow_led():
+    """One diode 10 mm off axis and 50 mm above a flat patch, a 15° half-angle beam aimed at the
+    origin: the strip's subsurface radiance on the LED's side over that on the other side (|x| 4–16
+    mm) equals the ratio of the closed-form irradiance I0 cos^m θ_emit cos θ / d² there within 10 %
+    (the diffuse spread, ~2 mm, blurs a profile that changes over ~10 mm) — measured; the ratio itself is ~3.
+
+    Guards against (survivors of benchmark/mutation on render/lights.py) the direction to a diode
+    taken from the wrong end (`to_light = pos - x` → `pos + x` in `irradiance_sum`, invisible for
+    distant LEDs) and the beam profile inverted (`* dr.power(cos_emit, m)` → `/`, invisible for
+    LEDs aimed at the point)."""
+    from render.probe_scenes import FIELD_MM, STRIP_WIDTH_PX, ring_leds, strip_scene
+
+    leds = ring_leds(count=1, radius_mm=10.0, height_mm=50.0)
+    leds[0]["half_angle_deg"] = 15.0
+    scene = strip_scene(leds=leds)
+    image = CameraRenderer(scene, scene.cameras[0]).render_band(940.0, spp=64, seed=2)
+    x = (np.arange(STRIP_WIDTH_PX) - (STRIP_WIDTH_PX - 1) / 2) * FIELD_MM / STRIP_WIDTH_PX
+    p, axis = np.array([10.0, 0.0, 50.0]), -np.array([10.0, 0.0, 50.0]) / math.hypot(10.0, 50.0)
+    to_led = p - np.stack([x, np.zeros_like(x), np.zeros_like(x)], -1)
+    d = np.linalg.norm(to_led, axis=-1)
+    irradiance = (np.clip(-(to_led / d[:, None]) @ axis, 0, None) ** _exponent(15.0)) * to_led[:, 2] / d ** 3
+    near, far = (x > 4) & (x < 16), (x < -4) & (x > -16)
+    measured = image.subsurface[:, near].mean() / image.subsurface[:, far].mean()
+    predicted = irradiance[near].mean() / irradiance[far].mean()
+    assert measured == pytest.approx(predicted, rel=0.10), (measured, predicted)

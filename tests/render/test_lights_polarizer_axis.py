@@ -43,3 +43,11 @@ def test_mixed_polarised_and_unpolarised_arrays_are_refused():
     with pytest.raises(ValueError, match=r"leds\[\*\]\.polarizer_deg"):
         PointLights.from_led_arrays(arrays)
     assert PointLights.from_led_arrays(arrays[:1]).polarizer_axes.shape == (1, 3)
+
+
+def test_a_single_diode_gets_a_unit_axis():
+    """`PointLights.single` (a TOF camera's own source) normalises the axis it is given."""
+    from render.lights import PointLights
+
+    lights = PointLights.single((0.0, 0.0, 100.0), (0.0, 3.0, -4.0), 1.0, 30.0)
+    np.testing.assert_allclose(lights.axes[0], [0.0, 0.6, -0.8])
