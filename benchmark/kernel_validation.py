@@ -92,18 +92,7 @@ def run_case(case: Case, settings: KernelSettings, seeds: int, spp: int) -> dict
     background = float(np.median(ref[skin & (veins == 0)])) if (skin & (veins == 0)).any() else float(np.median(ref[skin]))
     allowed = np.maximum(3 * np.hypot(ker_se, ref_se), 0.005 * background)
     excess = np.abs(ker - ref) / allowed
-    contrasts = []
-    for vid in sorted(set(int(v) for v in veins[skin]) - {0}):
-        cols = skin & (veins == vid)
-        k = int(np.flatnonzero(cols)[np.argmin(ref[cols])])
-        far = skin & (veins == 0)
-        near_far = far & (np.abs(np.arange(len(ref)) - k) < max(8, len(ref) // 4))
-        if not near_far.any():
-            continue
-        i_far_r, i_far_k = ref[near_far].max(), ker[near_far].max()
-        contrasts.append({"vein": scene.veins[vid - 1].name, "column": k,
-                          "reference": 1 - ref[k] / i_far_r, "kernel": 1 - ker[k] / i_far_k,
-                          "reference_se": ref_se[k] / i_far_r})
+    contrasts = vein_contrasts(scene, veins, skin, ker, ref, ref_se)
     return {"case": case.name, "what": case.what, "preset": case.preset, "band_nm": band, "overrides": case.overrides,
             "columns": int(skin.sum()), "pixels": [camera.width_px, camera.height_px],
             "ratio_mean": float(ker[skin].mean() / ref[skin].mean()),
@@ -112,6 +101,44 @@ def run_case(case: Case, settings: KernelSettings, seeds: int, spp: int) -> dict
             "median_rel_se_reference_column": float(np.median(ref_se[skin] / ref[skin])),
             "contrasts": contrasts, "kernel_seconds": kernel_s, "reference_seconds": reference_s,
             "kernel": ker.tolist(), "reference": ref.tolist(), "reference_se": ref_se.tolist()}
+
+
+def vein_contrasts(scene, veins: np.ndarray, skin: np.ndarray, kernel: np.ndarray, reference: np.ndarray,
+                   reference_se: np.ndarray) -> list[dict]:
+    """Per vein in the strip, 1 − I_vein/I_far of both estimators on the same columns: the vein's
+    columns (geometric truth of the middle row) against the vein-free skin columns 3–10 columns from
+    them, with the reference's standard error propagated."""
+    out = []
+    cols = np.arange(len(reference))
+    for vid in sorted(set(int(v) for v in veins[skin]) - {0}):
+        on = skin & (veins == vid)
+        gap = np.min(np.abs(cols[:, None] - cols[on][None, :]), axis=1)
+        far = skin & (veins == 0) & (gap >= 3) & (gap <= 10)
+        if not far.any():
+            continue
+        i_ref, f_ref = reference[on].mean(), reference[far].mean()
+        se_on = math.sqrt(np.sum(reference_se[on] ** 2)) / on.sum()
+        se_far = math.sqrt(np.sum(reference_se[far] ** 2)) / far.sum()
+        out.append({"vein": scene.veins[vid - 1].name, "columns": int(on.sum()),
+                    "reference": 1 - i_ref / f_ref, "kernel": 1 - kernel[on].mean() / kernel[far].mean(),
+                    "reference_se": (i_ref / f_ref) * math.hypot(se_on / i_ref, se_far / f_ref)})
+    return out
+
+
+def _reanalyse(path: Path) -> list[dict]:
+    """The vein contrasts of a results JSON recomputed from its columns (truth is geometry only)."""
+    import json
+
+    doc = json.loads(path.read_text())
+    for result in doc["cases"]:
+        case = next(c for c in CASES if c.name == result["case"])
+        scene = _scene(case)
+        truth = camera_truth(scene, _strip(scene, case.scale))
+        skin = truth.roi.all(axis=0)
+        skin &= np.r_[False, skin[:-1]] & np.r_[skin[1:], False]
+        result["contrasts"] = vein_contrasts(scene, truth.vein_id[ROWS // 2], skin, np.array(result["kernel"]),
+                                             np.array(result["reference"]), np.array(result["reference_se"]))
+    return doc
 
 
 def report(results: list[dict], context: dict) -> str:
@@ -127,12 +154,14 @@ def report(results: list[dict], context: dict) -> str:
         lines.append(f"| {r['case']} | {r['what']} | {r['band_nm']:g} | {r['columns']} | {r['passed_columns']} | "
                      f"{r['worst_excess']:.2f} | {r['ratio_mean']:.4f} | {r['median_rel_se_kernel']:.4f} | "
                      f"{r['median_rel_se_reference_column']:.4f} | {r['kernel_seconds']:.0f} | {r['reference_seconds']:.0f} |")
-    lines += ["", "Vein contrast 1 − I/I_far at each vein's darkest column:", "",
-              "| case | vein | reference | kernel |", "|---|---|---:|---:|"]
+    lines += ["", "Vein contrast 1 − I_vein/I_far on each vein's columns against the vein-free skin 3–10 columns "
+              "away (the same columns in both estimators); it agrees when |difference| ≤ max(3σ, 0.005):", "",
+              "| case | vein | columns | reference | kernel | agrees |", "|---|---|---:|---:|---:|---|"]
     for r in results:
         for c in r["contrasts"]:
-            lines.append(f"| {r['case']} | {c['vein']} | {c['reference']:.4f} ± {c['reference_se']:.4f} | "
-                         f"{c['kernel']:.4f} |")
+            ok = abs(c["kernel"] - c["reference"]) <= max(3 * c["reference_se"], 0.005)
+            lines.append(f"| {r['case']} | {c['vein']} | {c['columns']} | {c['reference']:.4f} ± "
+                         f"{c['reference_se']:.4f} | {c['kernel']:.4f} | {'yes' if ok else 'no'} |")
     return "\n".join(lines) + "\n"
 
 
@@ -141,7 +170,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="2 seeds × 64 spp and small budgets (a smoke run)")
     parser.add_argument("--out", default="results", help="output folder (default results)")
     parser.add_argument("--cases", nargs="*", default=None, help="case names (default: all)")
+    parser.add_argument("--reanalyse", action="store_true",
+                        help="recompute the vein contrasts and the report from the results JSON already in --out")
     args = parser.parse_args(argv)
+    if args.reanalyse:
+        name = "kernel_validation_quick" if args.quick else "kernel_validation"
+        doc = _reanalyse(Path(args.out) / f"{name}.json")
+        write_json(Path(args.out) / f"{name}.json", doc)
+        write_text(Path(args.out) / f"{name}.md", report(doc["cases"], doc["context"]))
+        return 0
     seeds, spp = (2, 64) if args.quick else (REFERENCE_SEEDS, REFERENCE_SPP)
     settings = KernelSettings(kernel_photons=200_000, profile_photons_per_bin=2_000, batches=4) if args.quick \
         else KernelSettings()
