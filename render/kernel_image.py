@@ -38,7 +38,8 @@ from scipy.signal import fftconvolve
 
 from render.backend import dr, mi
 from render.image import PER_MM2_TO_PER_M2, BandImage, CameraRenderer
-from render.kernel_tally import Kernel, VeinProfile, VeinSpec, tally_edge_profile, tally_kernel, tally_vein_profiles
+from render.kernel_tally import (Kernel, ShadowProfile, VeinSpec, tally_edge_profile, tally_kernel,
+                                 tally_vein_profiles)
 from render.surface_chart import SurfaceChart
 from render.walk import RegionOptics
 
@@ -146,7 +147,7 @@ class KernelRenderer(CameraRenderer):
         return ([hx - np.abs(gu)] if self.stack.kind == "planar" else []) + ends
 
     def tables(self, optics: RegionOptics, seed: int, grid: "_Grid | None" = None
-               ) -> tuple[Kernel, list[list[VeinProfile]], VeinProfile | None]:
+               ) -> tuple[Kernel, list[list[ShadowProfile]], ShadowProfile | None]:
         """The band's kernel, per vein its shadow profiles at the depth nodes, and the profile of the
         patch's edges when `grid` reaches within their reach."""
         s = self.settings
@@ -210,7 +211,7 @@ class KernelRenderer(CameraRenderer):
             field = field * np.exp(1j * self.k_mod * np.asarray(dist, np.float64))
         return field.reshape(grid.shape)
 
-    def _shadow_field(self, grid: _Grid, profiles: list[list[VeinProfile]], edge: VeinProfile | None,
+    def _shadow_field(self, grid: _Grid, profiles: list[list[ShadowProfile]], edge: ShadowProfile | None,
                       batch: int) -> np.ndarray:
         """Π over veins of S_v(d) on the grid cells, d and the depth taken at the nearest point of
         the vein's chart centreline, times the edges' S(e)."""

@@ -10,10 +10,12 @@ Fresnel-weighted irradiance, before the photon is reflected back with probabilit
   mm² on a square grid of chart cells (`render.surface_chart`) around the launch point, with the
   weight that lands beyond the grid kept apart (CONV's impulse response, Wang & Jacques 1995). With
   f_mod_hz it is complex: each score carries exp(i k L), L the optical path in the tissue.
-* `tally_vein_profile`: the shadow of one straight vein, S(d) = 1 + ΔT(d)/T, for photons entering
+* `tally_vein_profiles`: the shadow of each straight vein, S(d) = 1 + ΔT(d)/T, for photons entering
   at the chart distance d from the vein's axis; ΔT is the change of their total score when the vein
   is there, measured with the same random numbers with and without it (correlated sampling: a path
   that never meets the vein scores the same twice, so it adds no noise), T the kernel's total.
+* `tally_edge_profile`: the same for the lateral edge of a finite patch (or a limb's end), as the
+  ratio of the walk that loses what crosses the edge to the unbounded walk cut at it.
 
 Each table is tallied in `batches` independent parts, whose spread gives the standard error.
 """
@@ -26,7 +28,7 @@ import numpy as np
 
 from render.backend import dr, mi
 from render.geometry import Geometry, LayerStack, VeinTube
-from render.walk import Photons, RegionOptics, Walker, reflect
+from render.walk import C_MM_PER_S, Photons, RegionOptics, Walker, reflect
 
 #: Length (mm) of the straight vein of a profile tally on each side of the launch line.
 PROFILE_TUBE_HALF_LENGTH_MM = 100.0
@@ -53,9 +55,10 @@ class Kernel:
 
 
 @dataclass
-class VeinProfile:
+class ShadowProfile:
     """S(d) per batch (batches, bins) at chart distances `distance_mm` (bin centres) from the axis
-    of a straight vein of `radius_mm` whose axis lies `depth_mm` below the surface."""
+    of a straight vein of `radius_mm` whose axis lies `depth_mm` below the surface (both 0 for a
+    patch edge, whose d is the distance inside the edge)."""
 
     distance_mm: np.ndarray
     shadow: np.ndarray
@@ -139,7 +142,7 @@ def tally_kernel(stack: LayerStack, optics: RegionOptics, surface, photons: int,
                                              optics.n[:n_l])
     half = int(math.ceil(half_width_mm / cell_mm))
     side = 2 * half + 1
-    k_mod = 2 * math.pi * f_mod_hz / 299_792_458_000.0
+    k_mod = 2 * math.pi * f_mod_hz / C_MM_PER_S
     acc = [dr.zeros(mi.Float, side * side + 1) for _ in range(2 if k_mod else 1)]
     exit_ = _TallyExit(surface, free.kind, free.radius_mm, k_mod, grid=(cell_mm, half, acc))
     walker = Walker(geometry, layer_optics, exit_, max_depth=max_depth)
@@ -167,7 +170,7 @@ def _twin_profiles(perturbed: list[tuple[LayerStack, list]], reference: tuple[La
     each perturbed (stack, coefficients) and once through the reference one: (bin centres, one
     (batches, bins) array per perturbed stack, the reference's, events, paths). `position(d)` gives
     the chart launch point (u, v) at distance d; `clip` bounds the reference walk's exits."""
-    k_mod = 2 * math.pi * f_mod_hz / 299_792_458_000.0
+    k_mod = 2 * math.pi * f_mod_hz / C_MM_PER_S
     walkers = []
     for (st, coeff), bound in zip([*perturbed, reference], [None] * len(perturbed) + [clip]):
         geometry = Geometry(st)
@@ -217,7 +220,7 @@ class VeinSpec:
 
 def tally_vein_profiles(stack: LayerStack, optics: RegionOptics, veins: list[VeinSpec], reference_total: complex,
                         surface, photons_per_bin: int, edges_mm: np.ndarray, batches: int, seed: int, max_depth: int,
-                        f_mod_hz: float = 0.0) -> list[VeinProfile]:
+                        f_mod_hz: float = 0.0) -> list[ShadowProfile]:
     """S(d) of each straight vein along v in the distance bins `edges_mm` (values at the bin
     centres), from `photons_per_bin` photons per bin and batch entering uniformly within the bin.
     The same photons walk every vein's stack and, once, the vein-free one; `reference_total` is the
@@ -234,13 +237,13 @@ def tally_vein_profiles(stack: LayerStack, optics: RegionOptics, veins: list[Vei
         perturbed, (free, _layer_coefficients(optics, n_l)), None, surface, photons_per_bin, edges_mm,
         lambda d: (d, mi.Float(0.0)), batches, seed, max_depth, f_mod_hz)
     share = interactions // max(len(veins), 1), paths // max(len(veins), 1)
-    return [VeinProfile(centres, 1 + (w - without) / reference_total, v.depth_mm, v.radius_mm, *share)
+    return [ShadowProfile(centres, 1 + (w - without) / reference_total, v.depth_mm, v.radius_mm, *share)
             for v, w in zip(veins, with_vein)]
 
 
 def tally_edge_profile(stack: LayerStack, optics: RegionOptics, axis: int, surface,
                        photons_per_bin: int, edges_mm: np.ndarray, batches: int, seed: int, max_depth: int,
-                       f_mod_hz: float = 0.0) -> VeinProfile:
+                       f_mod_hz: float = 0.0) -> ShadowProfile:
     """S(e) of the lateral edge of a finite patch (or the end of a limb) at chart distance e inside
     it, across chart axis `axis` (0: u = x, planar only; 1: v = y): the walk loses what crosses the
     edge, against the vein-free kernel cut at the edge (the image gets no light from beyond it):
@@ -259,4 +262,4 @@ def tally_edge_profile(stack: LayerStack, optics: RegionOptics, axis: int, surfa
     centres, (edged_total,), cut_total, interactions, paths = _twin_profiles(
         [(edged, coeff)], (free, coeff), (axis, bound), surface, photons_per_bin, edges_mm, position, batches, seed,
         max_depth, f_mod_hz)
-    return VeinProfile(centres, edged_total / cut_total, 0.0, 0.0, interactions, paths)
+    return ShadowProfile(centres, edged_total / cut_total, 0.0, 0.0, interactions, paths)
