@@ -58,7 +58,7 @@ CASES = (
 
 def _scene(case: Case):
     scene = scenes.load_scene(case.preset)
-    kwargs = {k: v for k, v in case.overrides.items()}
+    kwargs = dict(case.overrides)
     if case.band_nm not in scene.render.bands_nm or len(scene.render.bands_nm) > 1:
         kwargs["band_nm"] = case.band_nm
     return scene.with_overrides(**kwargs) if kwargs else scene

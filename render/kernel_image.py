@@ -211,36 +211,36 @@ class KernelRenderer(CameraRenderer):
             field = field * np.exp(1j * self.k_mod * np.asarray(dist, np.float64))
         return field.reshape(grid.shape)
 
-    def _shadow_field(self, grid: _Grid, profiles: list[list[ShadowProfile]], edge: ShadowProfile | None,
-                      batch: int) -> np.ndarray:
-        """Π over veins of S_v(d) on the grid cells, d and the depth taken at the nearest point of
-        the vein's chart centreline, times the edges' S(e)."""
+    def _shadow_fields(self, grid: _Grid, profiles: list[list[ShadowProfile]], edge: ShadowProfile | None,
+                       batches: int) -> list[np.ndarray]:
+        """Per batch, Π over veins of S_v(d) on the grid cells, d and the depth taken at the nearest
+        point of the vein's chart centreline, times the edges' S(e). The distances are computed
+        once; only the tabulated profiles differ between batches."""
         gu, gv = grid.coordinates()
-        total = np.ones(grid.shape, complex if self.f_mod_hz else float)
-        if edge is not None:
-            for dist in self._edge_distances(gu, gv):
+        edge_distances = self._edge_distances(gu, gv) if edge is not None else []
+        veins = [_polyline_distance(gu, gv, cu, cv, ch) for cu, cv, ch in self._vein_depths()]
+        rows = np.arange(grid.shape[0])[:, None]
+        cols = np.arange(grid.shape[1])[None, :]
+        fields = []
+        for batch in range(batches):
+            total = np.ones(grid.shape, complex if self.f_mod_hz else float)
+            for dist in edge_distances:
                 inside = _interp(np.maximum(dist, 0.0), edge.distance_mm, edge.shadow[batch])
                 total = total * np.where(dist > edge.distance_mm[-1], 1.0, inside)
-        for (cu, cv, ch), per_vein in zip(self._vein_depths(), profiles):
-            dist, depth = _polyline_distance(gu, gv, cu, cv, ch)
-            values = []
-            for prof in per_vein:
-                shadow = prof.shadow[batch]
-                far = dist > prof.distance_mm[-1]
-                s = _interp(dist, prof.distance_mm, shadow)
-                values.append(np.where(far, 1.0, s))
-            if len(values) == 1:
-                total = total * values[0]
-                continue
-            nodes = np.array([prof.depth_mm for prof in per_vein])
-            t = np.clip(np.interp(depth, nodes, np.arange(len(nodes))), 0, len(nodes) - 1)
-            k = np.minimum(t.astype(int), len(nodes) - 2)
-            frac = t - k
-            stacked = np.stack(values)
-            rows = np.arange(grid.shape[0])[:, None]
-            cols = np.arange(grid.shape[1])[None, :]
-            total = total * ((1 - frac) * stacked[k, rows, cols] + frac * stacked[k + 1, rows, cols])
-        return total
+            for (dist, depth), per_vein in zip(veins, profiles):
+                values = [np.where(dist > prof.distance_mm[-1], 1.0,
+                                   _interp(dist, prof.distance_mm, prof.shadow[batch])) for prof in per_vein]
+                if len(values) == 1:
+                    total = total * values[0]
+                    continue
+                nodes = np.array([prof.depth_mm for prof in per_vein])
+                t = np.clip(np.interp(depth, nodes, np.arange(len(nodes))), 0, len(nodes) - 1)
+                k = np.minimum(t.astype(int), len(nodes) - 2)
+                frac = t - k
+                stacked = np.stack(values)
+                total = total * ((1 - frac) * stacked[k, rows, cols] + frac * stacked[k + 1, rows, cols])
+            fields.append(total)
+        return fields
 
     # -- rendering ------------------------------------------------------------------------------
     def render_band(self, band_nm: float, spp: int | None = None, seed: int | None = None,
@@ -267,10 +267,11 @@ class KernelRenderer(CameraRenderer):
         sub = np.zeros((batches, pixels), complex if self.f_mod_hz else float)
         if grid is not None:
             exit_field = self._exit_field(grid)
+            shadows = self._shadow_fields(grid, profiles, edge, batches)
             for b in range(batches):
                 conv = fftconvolve(exit_field, kernel.density[b][::-1, ::-1] * kernel.cell_mm ** 2, mode="same")
                 conv = conv + kernel.beyond[b] * exit_field
-                field = conv * self._shadow_field(grid, profiles, edge, b)
+                field = conv * shadows[b]
                 value = np.zeros(len(hit), sub.dtype)
                 value[hit] = grid.sample(field, samples["u"][hit], samples["v"][hit]) * samples["camera"][hit]
                 if self.f_mod_hz:

@@ -31,17 +31,22 @@ class _ConeExit:
         return dr.select(d_refr.z > math.cos(CONE), w * (1 - r), 0.0), mi.Float(0.0), w * r, d_refl
 
 
-def forward_radiance_factor(paths: int = 1_000_000, passes: int = 4) -> tuple[float, float]:
-    """(π L/E, standard error) of the smooth-surface forward walk."""
-    geo = Geometry(LayerStack((math.inf,)))
-    walker = Walker(geo, RegionOptics.for_geometry(geo, MUA, MUS, 0.0, N), _ConeExit())
-    sin_t = math.sin(THETA_IN) / N
+def cone_radiance_factor(bottoms_mm: tuple[float, ...], mua_mm, mus_mm, g, n, paths: int, passes: int,
+                         seed: int) -> tuple[float, float]:
+    """(π L/E, standard error) of a layer stack (`bottoms_mm`, per-layer or scalar coefficients,
+    mm⁻¹) under a smooth Fresnel surface: the slab walk run forwards with a collimated beam at
+    THETA_IN, counting what escapes within CONE of the normal; `passes` walks of `paths` photons
+    seeded `seed`, `seed + 1`, …"""
+    geo = Geometry(LayerStack(tuple(bottoms_mm)))
+    walker = Walker(geo, RegionOptics.for_geometry(geo, mua_mm, mus_mm, g, n), _ConeExit())
+    n_top = float(np.atleast_1d(n)[0])
+    sin_t = math.sin(THETA_IN) / n_top
     direction = mi.Vector3f(sin_t, 0.0, -math.sqrt(1 - sin_t ** 2))
-    r_in = float(mi.fresnel(mi.Float(math.cos(THETA_IN)), mi.Float(N))[0][0])
+    r_in = float(mi.fresnel(mi.Float(math.cos(THETA_IN)), mi.Float(n_top))[0][0])
     values = []
     for k in range(passes):
         lane = dr.arange(mi.UInt64, paths)
-        ph = Photons(rng=mi.PCG32(paths, initstate=mi.UInt64(k + 100), initseq=lane),
+        ph = Photons(rng=mi.PCG32(paths, initstate=mi.UInt64(seed + k), initseq=lane),
                      p=dr.zeros(mi.Vector3f, paths), d=direction + dr.zeros(mi.Vector3f, paths),
                      w=dr.full(mi.Float, 1 - r_in, paths), region=dr.zeros(mi.UInt32, paths),
                      depth=dr.zeros(mi.UInt32, paths), path_mm=dr.zeros(mi.Float, paths),
@@ -51,6 +56,11 @@ def forward_radiance_factor(paths: int = 1_000_000, passes: int = 4) -> tuple[fl
     mean_cos = (1 + math.cos(CONE)) / 2
     factor = math.pi / (omega * mean_cos)
     return float(factor * np.mean(values)), float(factor * np.std(values, ddof=1) / math.sqrt(passes))
+
+
+def forward_radiance_factor(paths: int = 1_000_000, passes: int = 4) -> tuple[float, float]:
+    """(π L/E, standard error) of the smooth-surface forward walk on the module's half-space."""
+    return cone_radiance_factor((math.inf,), MUA, MUS, 0.0, N, paths, passes, seed=100)
 
 
 def image_radiance_factor(interface: str = "fast", roughness: float = 0.3, spp: int = 256) -> tuple[float, float]:

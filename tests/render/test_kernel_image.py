@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import scenes
+from benchmark.independent_mc.tof import tof_skin_bias_mm
 from render.estimators import camera_renderer
 from render.image import CameraRenderer
 from render.kernel_image import KernelRenderer, KernelSettings
@@ -130,10 +131,12 @@ def test_tof_path_length_matches_the_reference_and_not_the_camera_distance():
         radial = np.linalg.norm(camera_truth(scene, cam).surface_point_mm - np.array(camera["position_mm"]), axis=-1)
         biases[distance] = tof_case.central(phasor_depth_mm(image.phasor_re, image.phasor_im,
                                                             tof.modulation_frequency_hz) - radial).mean()
-    print(f"\nkernel TOF skin bias: {biases}")
-    # the reference walk's noise-free phasor on this scene: 4.98 ± 0.06 mm (NOTES.md, 4 × 16 spp)
-    assert abs(biases[1000.0] - 4.98) < 3 * 0.06 + 0.1
-    assert abs(biases[500.0] - biases[1000.0]) < 0.1
+    # against the independent Monte Carlo (benchmark.independent_mc, no renderer code), as the
+    # reference walk is in test_tof_independent.py
+    reference = tof_skin_bias_mm(scene, 850.0, tof.modulation_frequency_hz, packets=12_000, seed=11)
+    print(f"\nkernel TOF skin bias: {biases}; independent {reference.bias_mm:.2f} ± {reference.bias_se_mm:.2f} mm")
+    assert abs(biases[1000.0] - reference.bias_mm) <= max(0.6, 3 * reference.bias_se_mm)
+    assert abs(biases[500.0] - biases[1000.0]) < 0.1  # one set of tables: only a distance error splits them
 
 
 def test_bad_estimator_settings_fail_with_the_field_named():

@@ -14,28 +14,16 @@ import numpy as np
 import materials
 import render.validation as validation
 import scenes
-from render.backend import dr, mi
-from render.geometry import Geometry, LayerStack
 from render.image import CameraRenderer
-from render.walk import Photons, RegionOptics, Walker, fresnel_split
+from render.walk import RegionOptics
 
 K_SIGMA = 4.0
 BAND_NM = 940.0
-#: Exit cone of the slab reference about the normal (rad).
-CONE = math.radians(10.0)
 #: The fast interface's model error against a smooth surface: it grows with absorption (measured
 #: on the half-space: +0.7 % at μa 0.01 /mm, results/interface_error.md; +1.9 % at 0.05 /mm,
 #: test_similarity.py) and is +2.5 to +3.4 % (± 0.5 %) on this stack (epidermis μa 0.29 /mm).
 MODEL_ERROR = 0.04
 LAYERS = ("epidermis", "dermis", "subcutaneous_fat", "muscle")
-
-
-class _ConeExit:
-    """A smooth surface that scores what leaves within CONE of the normal."""
-
-    def exit(self, p, d, normal, n_inside, w, path_mm, rng):
-        r, d_refl, d_refr = fresnel_split(d, normal, n_inside, mi.Float(1.0))
-        return dr.select(d_refr.z > math.cos(CONE), w * (1 - r), 0.0), mi.Float(0.0), w * r, d_refl
 
 
 def _scene() -> scenes.Scene:
@@ -54,32 +42,6 @@ def _scene() -> scenes.Scene:
         "render": {"bands_nm": [BAND_NM], "interface": "fast", "similarity": True, "max_depth": 100000}})
 
 
-def _cone_factor(bottoms_mm: tuple[float, ...], mua_mm, mus_mm, n: float, paths: int, seed: int,
-                 passes: int = 4) -> tuple[float, float]:
-    """(π L/E, standard error) of an isotropically scattering stack with index n everywhere under a
-    smooth surface: collimated light at 56°, exit within CONE of the normal."""
-    geo = Geometry(LayerStack(bottoms_mm))
-    walker = Walker(geo, RegionOptics.for_geometry(geo, mua_mm, mus_mm, 0.0, n), _ConeExit())
-    return _run_cone(walker, n, paths, seed, passes)
-
-
-def _run_cone(walker: Walker, n_top: float, paths: int, seed: int, passes: int) -> tuple[float, float]:
-    sin_t = math.sin(validation.THETA_IN) / n_top
-    direction = mi.Vector3f(sin_t, 0.0, -math.sqrt(1 - sin_t ** 2))
-    r_in = float(mi.fresnel(mi.Float(math.cos(validation.THETA_IN)), mi.Float(n_top))[0][0])
-    values = []
-    for k in range(passes):
-        lane = dr.arange(mi.UInt64, paths)
-        ph = Photons(rng=mi.PCG32(paths, initstate=mi.UInt64(seed + k), initseq=lane),
-                     p=dr.zeros(mi.Vector3f, paths), d=direction + dr.zeros(mi.Vector3f, paths),
-                     w=dr.full(mi.Float, 1 - r_in, paths), region=dr.zeros(mi.UInt32, paths),
-                     depth=dr.zeros(mi.UInt32, paths), path_mm=dr.zeros(mi.Float, paths),
-                     pid=dr.zeros(mi.UInt32, paths))
-        values.append(walker.run(ph, 1).top[0] / paths)
-    factor = math.pi / (2 * math.pi * (1 - math.cos(CONE)) * (1 + math.cos(CONE)) / 2)
-    return float(factor * np.mean(values)), float(factor * np.std(values, ddof=1) / math.sqrt(passes))
-
-
 def test_a_clear_absorbing_top_layer_attenuates_by_beer_lambert_along_both_legs():
     """Slab walk, two index-matched layers (n 1 everywhere, so no light is reflected back at the
     surface and each leg crosses the top layer once): a 0.2 mm non-scattering top layer with
@@ -92,8 +54,9 @@ def test_a_clear_absorbing_top_layer_attenuates_by_beer_lambert_along_both_legs(
     test_slab_physics is one layer): e.g. `mua`/`mus` gathered for region 0 instead of `ph.region`,
     or a crossing that keeps the photon's old region."""
     mua_top, depth = 0.5, 0.2
-    half, half_se = _cone_factor((math.inf,), 0.05, 2.0, 1.0, paths=200_000, seed=700)
-    covered, covered_se = _cone_factor((depth, math.inf), [mua_top, 0.05], [0.0, 2.0], 1.0, paths=200_000, seed=800)
+    half, half_se = validation.cone_radiance_factor((math.inf,), 0.05, 2.0, 0.0, 1.0, 200_000, 4, seed=700)
+    covered, covered_se = validation.cone_radiance_factor((depth, math.inf), [mua_top, 0.05], [0.0, 2.0], 0.0, 1.0,
+                                                         200_000, 4, seed=800)
     expected = math.exp(-mua_top * depth * (1 / math.cos(validation.THETA_IN) + 1.0077))
     ratio = covered / half
     ratio_se = ratio * math.hypot(half_se / half, covered_se / covered)
@@ -102,15 +65,13 @@ def test_a_clear_absorbing_top_layer_attenuates_by_beer_lambert_along_both_legs(
 
 def slab_layered_factor(scene: scenes.Scene, paths: int = 200_000, passes: int = 4) -> tuple[float, float]:
     """(π L/E, standard error) of the scene's layer stack under a smooth surface, collimated light
-    at 56°, exit within CONE of the normal; coefficients from `materials` (similarity applied)."""
+    at 56°, exit within 10° of the normal; coefficients from `materials` (similarity applied)."""
     thickness = scene.layer_thicknesses_mm()
     bottoms = tuple(float(b) for b in np.cumsum([thickness[name] for name in LAYERS[:-1]])) + (math.inf,)
     props = [materials.optical_properties(t, BAND_NM) for t in scene.tissues().layers]
     assert [t.name for t in scene.tissues().layers] == list(LAYERS)
     mua, mus, g, n = (np.array([float(getattr(p, k)) for p in props]) for k in ("mua_mm", "mus_mm", "g", "n"))
-    geo = Geometry(LayerStack(bottoms))
-    walker = Walker(geo, RegionOptics.for_geometry(geo, mua, mus * (1 - g), 0.0, n), _ConeExit())
-    return _run_cone(walker, float(n[0]), paths, seed=500, passes=passes)
+    return validation.cone_radiance_factor(bottoms, mua, mus * (1 - g), 0.0, n, paths, passes, seed=500)
 
 
 def test_layered_skin_image_radiance_matches_the_slab_walk_on_the_same_stack():

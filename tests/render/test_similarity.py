@@ -14,49 +14,23 @@ import pytest
 
 import render.validation as validation
 import scenes
-from render.backend import dr, mi
 from render.geometry import Geometry, LayerStack
 from render.image import CameraRenderer
 from render.probe_scenes import contrast, strip_scene
-from render.walk import Photons, RegionOptics, Walker, fresnel_split
+from render.walk import RegionOptics
 
 K_SIGMA = 4.0
 MUA_MM, MUS_MM, G, N = 0.05, 10.0, 0.8, 1.4
-#: Exit cone of the slab reference about the normal (rad).
-CONE = math.radians(10.0)
 #: Model error allowed: the fast interface (+0.7 % at μa 0.01, +1.9 % here) and the similarity
 #: relation (−1 %/+0.5 % on skin, results/interface_error.md; +1.5 % here) together.
 MODEL_ERROR = 0.03
-
-
-class _ConeExit:
-    """A smooth surface that scores what leaves within CONE of the normal."""
-
-    def exit(self, p, d, normal, n_inside, w, path_mm, rng):
-        r, d_refl, d_refr = fresnel_split(d, normal, n_inside, mi.Float(1.0))
-        return dr.select(d_refr.z > math.cos(CONE), w * (1 - r), 0.0), mi.Float(0.0), w * r, d_refl
 
 
 def slab_radiance_factor(mua_mm: float, mus_mm: float, g: float, paths: int = 250_000,
                          passes: int = 4) -> tuple[float, float]:
     """(π L/E, standard error) of a smooth-surface half-space lit by a collimated beam at 56°,
     from the slab walk (Henyey–Greenstein g as given, no similarity)."""
-    geo = Geometry(LayerStack((math.inf,)))
-    walker = Walker(geo, RegionOptics.for_geometry(geo, mua_mm, mus_mm, g, N), _ConeExit())
-    sin_t = math.sin(validation.THETA_IN) / N
-    direction = mi.Vector3f(sin_t, 0.0, -math.sqrt(1 - sin_t ** 2))
-    r_in = float(mi.fresnel(mi.Float(math.cos(validation.THETA_IN)), mi.Float(N))[0][0])
-    values = []
-    for k in range(passes):
-        lane = dr.arange(mi.UInt64, paths)
-        ph = Photons(rng=mi.PCG32(paths, initstate=mi.UInt64(k + 300), initseq=lane),
-                     p=dr.zeros(mi.Vector3f, paths), d=direction + dr.zeros(mi.Vector3f, paths),
-                     w=dr.full(mi.Float, 1 - r_in, paths), region=dr.zeros(mi.UInt32, paths),
-                     depth=dr.zeros(mi.UInt32, paths), path_mm=dr.zeros(mi.Float, paths),
-                     pid=dr.zeros(mi.UInt32, paths))
-        values.append(walker.run(ph, 1).top[0] / paths)
-    factor = math.pi / (2 * math.pi * (1 - math.cos(CONE)) * (1 + math.cos(CONE)) / 2)
-    return float(factor * np.mean(values)), float(factor * np.std(values, ddof=1) / math.sqrt(passes))
+    return validation.cone_radiance_factor((math.inf,), mua_mm, mus_mm, g, N, paths, passes, seed=300)
 
 
 def _half_space_scene() -> scenes.Scene:
