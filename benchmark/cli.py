@@ -20,6 +20,7 @@ SUBCOMMAND_MODULES = (
     "benchmark.bench_cli",
     "benchmark.studies.cli",
     "benchmark.papers.cli",
+    "benchmark.design.cli",
     "device.cli",
 )
 
