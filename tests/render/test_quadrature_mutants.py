@@ -1,0 +1,43 @@
+"""Spectral quadrature against integrals done by hand (issue 16).
+
+A flat (table) LED spectrum s = 1/W over [a, a + W] with no filter and QE = 1 makes the integrand
+s·λ/(hc) linear in λ, so the trapezoid rule is exact on any grid and the integral over [x, y] is
+(y² − x²)/(2W)·1e-9/(hc). The Gaussian tests in test_sensors_spectra.py span ±7σ, where the end
+bands carry no weight, so a wrong end width passed them.
+"""
+import numpy as np
+import pytest
+from scipy.constants import c, h
+
+from render.sensors import LedSpectrum, TabulatedCurve, band_weights, choose_bands
+
+A_NM, W_NM = 880.0, 60.0
+
+
+def flat_led() -> LedSpectrum:
+    return LedSpectrum(table=TabulatedCurve(wavelength_nm=(A_NM, A_NM + W_NM), values=(1.0, 1.0)))
+
+
+def linear_integral(x_nm: float, y_nm: float) -> float:
+    """∫_x^y (1/W) λ·1e-9/(hc) dλ (photons per joule)."""
+    return (y_nm**2 - x_nm**2) / (2 * W_NM) * 1e-9 / (h * c)
+
+
+def test_band_weights_are_trapezoid_widths_times_the_integrand_at_each_band():
+    """Unequal bands 900, 904, 916, 920 nm: widths 2, 8, 8, 2 nm, and the sum is the exact integral
+    over [900, 920]. Guards every end and interior width (0.5·Δ → 0.5/Δ, the ±1 indices)."""
+    bands = np.array([900.0, 904.0, 916.0, 920.0])
+    widths = np.array([2.0, 8.0, 8.0, 2.0])
+    w = band_weights(bands, flat_led(), None, None)
+    expected = widths * bands * 1e-9 / (h * c) / W_NM
+    np.testing.assert_allclose(w, expected, rtol=1e-9)
+    assert w.sum() == pytest.approx(linear_integral(900.0, 920.0), rel=1e-9)
+
+
+def test_chosen_bands_of_a_flat_led_reproduce_the_whole_table_integral():
+    """The best span reproduces ∫ over the whole table (the exact value, not the code's own fine
+    sum) to 1e-4: guards the fine grid's end point (`hi + step` → `hi − step`, which drops 0.1 nm of
+    the 60 nm table, −0.17 %), and the span choice."""
+    bands = choose_bands(flat_led(), None, None, n_bands=5)
+    w = band_weights(bands, flat_led(), None, None)
+    assert w.sum() == pytest.approx(linear_integral(A_NM, A_NM + W_NM), rel=1e-4)
