@@ -3,16 +3,18 @@
 For each module in `config.toml` the mutants are enumerated with cosmic-ray (the operators listed
 there), each is written into a scratch copy of the committed tree (`git archive HEAD`; the
 working tree is never touched), and the module's mapped tests run on it with pytest (`-x`, one
-process, a timeout of `timeout_factor` × the unmutated run). Outcomes: `killed` (a test failed or
-could not be collected), `survived` (every mapped test passed), `timeout`. Survivors listed in
+process, a timeout of `timeout_factor` × the unmutated run, at least `min_timeout_s`). Outcomes:
+`killed` (a test failed or could not be collected), `survived` (every mapped test passed), `timeout`
+(the tests ran past the timeout twice, the second time with twice the timeout, so that a run starved
+on a shared machine is not counted as a hang). Survivors listed in
 `equivalent.toml` (with the reason the change cannot alter any result) are `equivalent` and left out
 of the score, killed + timeout over the non-equivalent mutants.
 
 Results go to results/mutation.json (every mutant, with the diff of each survivor) and
 results/mutation.md; a rerun keeps the mutants already run (`--fresh` drops
 them). A mutant is run again when its module's source changed; when only the mapped tests changed,
-killed and timed-out mutants keep their outcome if every old test id is still mapped (tests are
-assumed to be strengthened, not weakened) and the survivors are run again. `--sample N --seed S` runs a seeded random subset per module; `--budget-s` stops starting
+killed mutants keep their outcome if every old test id is still mapped (tests are
+assumed to be strengthened, not weakened) and the survivors and timed-out ones are run again. `--sample N --seed S` runs a seeded random subset per module; `--budget-s` stops starting
 mutants after that many seconds, leaving the rest `pending`.
 """
 from __future__ import annotations
@@ -188,7 +190,7 @@ def reusable(before: dict, module_sha: str, tests_sha: str, tests: list[str]) ->
     same_tests = before.get("tests_sha256") == tests_sha and before.get("tests") == tests
     extended = set(before.get("tests", [])) <= set(tests)
     return {m["key"]: m for m in before.get("mutants", [])
-            if m["outcome"] != "pending" and (same_tests or (extended and m["outcome"] in ("killed", "timeout")))}
+            if m["outcome"] != "pending" and (same_tests or (extended and m["outcome"] == "killed"))}
 
 
 def _run_mutant(trees: _Trees, mutant: Mutant, tests: list[str], timeout_s: float) -> Mutant:
@@ -202,6 +204,8 @@ def _run_mutant(trees: _Trees, mutant: Mutant, tests: list[str], timeout_s: floa
             return mutant
         target.write_text(mutated)
         status, mutant.seconds, mutant.failed_test = run_tests(tree, tests, timeout_s)
+        if status == "timeout":  # on a shared machine a starved run is not a hang: once more, twice as long
+            status, mutant.seconds, mutant.failed_test = run_tests(tree, tests, 2 * timeout_s)
         mutant.outcome = {"passed": "survived", "failed": "killed", "timeout": "timeout"}[status]
         if mutant.outcome == "survived":
             mutant.diff = _diff(original, mutated, mutant.module)

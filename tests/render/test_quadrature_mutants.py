@@ -41,3 +41,19 @@ def test_chosen_bands_of_a_flat_led_reproduce_the_whole_table_integral():
     bands = choose_bands(flat_led(), None, None, n_bands=5)
     w = band_weights(bands, flat_led(), None, None)
     assert w.sum() == pytest.approx(linear_integral(A_NM, A_NM + W_NM), rel=1e-4)
+
+
+def test_choose_bands_takes_2_to_64_bands_and_a_coverage_strictly_between_half_and_one():
+    """Both ends of each argument range, each side (guards `<` ↔ `<=` and the constants)."""
+    led = flat_led()
+    assert len(choose_bands(led, None, None, n_bands=2, coverage=0.95)) == 2
+    assert len(choose_bands(led, None, None, n_bands=64)) == 64
+    for n in (1, 65):
+        with pytest.raises(ValueError, match=r"n_bands must be an integer in \[2, 64\]"):
+            choose_bands(led, None, None, n_bands=n)
+    assert len(choose_bands(led, None, None, coverage=0.5 + 1e-9)) == 5
+    with pytest.raises(ValueError, match="needs more bands"):  # accepted, then not met to 1e-9
+        choose_bands(led, None, None, coverage=1.0 - 1e-9)
+    for coverage in (0.5, 1.0):
+        with pytest.raises(ValueError, match=r"coverage must lie in \(0.5, 1\)"):
+            choose_bands(led, None, None, coverage=coverage)
