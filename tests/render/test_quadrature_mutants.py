@@ -57,3 +57,20 @@ def test_choose_bands_takes_2_to_64_bands_and_a_coverage_strictly_between_half_a
     for coverage in (0.5, 1.0):
         with pytest.raises(ValueError, match=r"coverage must lie in \(0.5, 1\)"):
             choose_bands(led, None, None, coverage=coverage)
+
+
+def test_a_falling_ramp_led_is_reproduced_by_five_bands():
+    """s(λ) = 2(960 − λ)/60² on [900, 960] nm, QE = 1: ∫ s λ/(hc) dλ = ⟨λ⟩/(hc) with ⟨λ⟩ = 920 nm.
+    The ramp puts the largest density at the first fine sample, so a trapezoid CDF built with the
+    wrong neighbour (`density[:-1]` → `density[:+1]`) picks spans that miss the integral by 17 %."""
+    led = LedSpectrum(table=TabulatedCurve(wavelength_nm=(900.0, 960.0), values=(1.0, 0.0)))
+    bands = choose_bands(led, None, None, n_bands=5)
+    assert band_weights(bands, led, None, None).sum() == pytest.approx(920e-9 / (h * c), rel=0.01)
+
+
+@pytest.mark.parametrize("bands", [[0.0, 900.0], [np.nan, 900.0], [[900.0, 910.0]], [-5.0]])
+def test_band_weights_refuse_bands_that_are_not_positive_finite_wavelengths(bands):
+    """A band at 0 nm, a NaN, a 2-D array and a negative band are each refused on their own
+    (guards `<= 0` → `< 0` and `or` → `and` in the check)."""
+    with pytest.raises(ValueError, match="finite wavelengths > 0 nm"):
+        band_weights(np.array(bands), flat_led(), None, None)
