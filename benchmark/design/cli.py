@@ -16,6 +16,11 @@ __all__ = ["register"]
 
 
 def _run(args: argparse.Namespace) -> int:
+    if args.replot:
+        from .plots import replot
+
+        replot(args.out)
+        return 0
     from .space import load_space
     from .study import StudyOptions, run_study
 
@@ -60,4 +65,5 @@ def register(subparsers) -> None:
     parser.add_argument("--evaluations", type=int, help="designs per discrete choice (LED x camera x polariser mode)")
     parser.add_argument("--seed", type=int, help="study seed (tables, comparison starts, bootstrap)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    parser.add_argument("--replot", action="store_true", help="only redraw the figures of the study in --out")
     parser.set_defaults(func=_run)

@@ -20,31 +20,34 @@ from .evaluate import Evaluation, Evaluator, camera_sensor_model  # noqa: E402
 from .space import camera_parts  # noqa: E402
 from .tables import member_renderer  # noqa: E402
 
-__all__ = ["write_all", "previews"]
+__all__ = ["write_all", "previews", "replot"]
 
 
-def _pareto(out: Path, record: dict, evaluator: Evaluator, best: Evaluation, paper2: Evaluation) -> None:
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    feasible = [e for e in evaluator.history if e.feasible]
-    bad = [e for e in evaluator.history if not e.feasible]
-    ax.scatter([e.total_power_mW for e in feasible], [e.visible_fraction for e in feasible], s=5, c="0.7",
+def _pareto(out: Path, record: dict, designs: list[dict]) -> None:
+    fig, ax = plt.subplots(figsize=(7.6, 4.2))
+    feasible = [e for e in designs if e["feasible"]]
+    bad = [e for e in designs if not e["feasible"]]
+    ax.scatter([e["total_power_mW"] for e in feasible], [e["visible_fraction"] for e in feasible], s=5, c="0.7",
                label=f"evaluated designs ({len(feasible)} feasible)")
     if bad:
-        ax.scatter([e.total_power_mW for e in bad], [e.visible_fraction for e in bad], s=5, marker="x", c="tab:red",
-                   alpha=0.3, label=f"infeasible ({len(bad)})")
+        ax.scatter([e["total_power_mW"] for e in bad], [e["visible_fraction"] for e in bad], s=5, marker="x",
+                   c="tab:red", alpha=0.3, label=f"infeasible ({len(bad)})")
     front = record["pareto_front"]
-    ax.step([f["total_power_mW"] for f in front], [f["visible_fraction"] for f in front], where="post", c="k",
-            label="Pareto front")
-    ax.scatter([best.total_power_mW], [best.visible_fraction], marker="*", s=160, c="tab:green", zorder=5,
-               label=f"best ({best.design.led}, {best.design.camera})")
-    ax.scatter([paper2.total_power_mW], [paper2.visible_fraction], marker="s", s=60, c="tab:blue", zorder=5,
+    power = [f["total_power_mW"] for f in front]
+    ax.step(power + [record["limits"]["total_power_mW"]], [f["visible_fraction"] for f in front] +
+            [front[-1]["visible_fraction"]], where="post", c="k", lw=1)
+    ax.plot(power, [f["visible_fraction"] for f in front], "ko", ms=3, label="Pareto front")
+    best, paper2 = record["best"], record["paper2"]
+    ax.scatter([best["total_power_mW"]], [best["visible_fraction"]], marker="*", s=160, c="tab:green", zorder=5,
+               label=f"best ({best['design']['led']}, {best['design']['camera']})")
+    ax.scatter([paper2["total_power_mW"]], [paper2["visible_fraction"]], marker="s", s=60, c="tab:blue", zorder=5,
                label="paper 2 (940 nm, crossed, 12 arrays)")
-    ax.axvline(evaluator.space.total_power_mW, c="tab:red", ls=":", lw=1, label="power limit")
+    ax.axvline(record["limits"]["total_power_mW"], c="tab:red", ls=":", lw=1, label="power limit")
     ax.set_xscale("log")
     ax.set_xlabel("total LED optical power (mW)")
-    ax.set_ylabel(f"visible fraction (CNR >= {evaluator.space.cnr_threshold:g})")
+    ax.set_ylabel(f"visible fraction (CNR >= {record['cnr_threshold']:g})")
     ax.set_title(f"{record['population']}: {record['veins']} veins x {record['field_points']} positions")
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     save_figure(fig, out / "pareto.png")
     plt.close(fig)
 
@@ -98,14 +101,27 @@ def _optimisers(out: Path, record: dict) -> None:
     plt.close(fig)
 
 
-def write_all(out: Path, record: dict, evaluator: Evaluator, best: Evaluation, paper2: Evaluation,
-              sweep: list[Evaluation]) -> None:
-    """Every figure but the previews."""
-    del sweep  # its designs are in the evaluator's history (and so in the scatter and the front)
-    _pareto(out, record, evaluator, best, paper2)
+def write_all(out: Path, record: dict, designs: list[dict]) -> None:
+    """Every figure but the previews, from the study record and every evaluated design's record."""
+    _pareto(out, record, designs)
     _band(out, record)
     _strata(out, record)
     _optimisers(out, record)
+
+
+def replot(out: str | Path) -> None:
+    """Redraw the figures of a finished study from its study.json and designs.json."""
+    import json
+
+    out = Path(out)
+    record = json.loads((out / "study.json").read_text())
+    if "limits" not in record:  # a study written before the record carried its limits
+        from .space import load_space
+
+        record["limits"] = {"total_power_mW": load_space(record["space"]).total_power_mW}
+    from .study import read_designs
+
+    write_all(out, record, read_designs(out / "designs.json"))
 
 
 def previews(out: Path, evaluator: Evaluator, best: Evaluation, options) -> list[dict[str, Any]]:

@@ -10,6 +10,7 @@ seed), which has no selection bias.
 from __future__ import annotations
 
 import dataclasses
+import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,10 +25,10 @@ from . import plots
 from .evaluate import Evaluation, Evaluator, PopulationTables
 from .optimise import GRADIENT_VARIABLES, optimise_choice, rank_key, surrogate
 from .population import Population, load_population
-from .space import Design, DesignSpace, paper2_design
+from .space import IEC62471_EXEMPT_IR_W_M2, Design, DesignSpace, paper2_design
 from .tables import TableBudget, member_tables
 
-__all__ = ["StudyOptions", "run_study", "bootstrap_fraction", "pareto_front", "strata"]
+__all__ = ["StudyOptions", "run_study", "bootstrap_fraction", "pareto_front", "strata", "read_designs", "write_designs"]
 
 BOOTSTRAP = 2000
 #: Population seed of the held-out draw (the shipped files use seed 0).
@@ -221,7 +222,7 @@ def run_study(space: DesignSpace, out_dir: str | Path, options: StudyOptions = S
         bar.stop()
     optimise_s = time.perf_counter() - t0
     best = max((r.best for r in runs), key=lambda e: rank_key(e, space))
-    sweep = _drive_sweep(evaluator, best.design)
+    _drive_sweep(evaluator, best.design)
     front = pareto_front(evaluator.history)
 
     t0 = time.perf_counter()
@@ -245,6 +246,8 @@ def run_study(space: DesignSpace, out_dir: str | Path, options: StudyOptions = S
         "space": space.name, "population": population.name, "members": len(population.members),
         "veins": int(valid[:, :, 0].sum()), "field_points": int(best.cnr.shape[2]), "cnr_threshold": thr,
         "bands_nm": bands, "code_version": code_version(), "seed": options.seed,
+        "limits": {"total_power_mW": space.total_power_mW, "iec62471_exempt_W_m2": IEC62471_EXEMPT_IR_W_M2
+                   if space.iec62471_exempt else None, "frame_rate_hz": space.frame_rate_hz},
         "table_budget": dataclasses.asdict(options.budget),
         "units": {"power": "mW (optical, all diodes)", "irradiance": "W/m^2", "lengths": "mm", "angles": "deg"},
         "best": best.record(), "paper2": paper2.record(), "standing": standing, "held_out": held,
@@ -254,16 +257,32 @@ def run_study(space: DesignSpace, out_dir: str | Path, options: StudyOptions = S
         "seconds": {"tables": round(tables_s, 1), "optimise": round(optimise_s, 1), "comparison": round(comparison_s, 1)},
         "evaluated_designs": len(evaluator.history),
     }
-    plots.write_all(out, record, evaluator, best, paper2, sweep)
+    plots.write_all(out, record, [e.record() for e in evaluator.history])
     if options.previews:
         t0 = time.perf_counter()
         record["previews"] = plots.previews(out, evaluator, best, options)
         record["seconds"]["previews"] = round(time.perf_counter() - t0, 1)
     record["seconds"]["total"] = round(time.perf_counter() - started, 1)
-    write_json(out / "designs.json", {"units": record["units"], "designs": [e.record() for e in evaluator.history]})
+    write_designs(out / "designs.json", [e.record() for e in evaluator.history], record["units"])
     write_json(out / "study.json", record)
     write_text(out / "summary.md", summary_markdown(record))
     return record
+
+
+def write_designs(path: Path, records: list[dict[str, Any]], units: dict[str, str]) -> None:
+    """Every evaluated design as one compact JSON table: `columns` (the design's fields, then the
+    scores) and one row per design, in evaluation order."""
+    flat = [{**r["design"], **{k: v for k, v in r.items() if k != "design"}} for r in records]
+    columns = list(flat[0])
+    rows = [[f[c] for c in columns] for f in flat]
+    text = json.dumps({"units": units, "columns": columns, "rows": rows}, separators=(",", ":"))
+    write_text(path, text.replace("],[", "],\n[") + "\n")
+
+
+def read_designs(path: str | Path) -> list[dict[str, Any]]:
+    """The rows of `designs.json` as flat dicts (design fields and scores)."""
+    data = json.loads(Path(path).read_text())
+    return [dict(zip(data["columns"], row)) for row in data["rows"]]
 
 
 def part_peak(led: str) -> float:

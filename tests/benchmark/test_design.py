@@ -18,6 +18,7 @@ from benchmark.design.evaluate import Evaluator, PopulationTables, light_fields,
 from benchmark.design.optimise import adam_maximise, cmaes_maximise, light_gradients
 from benchmark.design.population import MARGIN_MM, Member, Population, Vein, load_population
 from benchmark.design.space import load_space, paper2_design, space_from_mapping
+from benchmark.design.study import read_designs
 from benchmark.design.tables import RING_EDGES_MM, TableBudget, member_renderer, member_tables, ring_weights
 from benchmark.studies.contrast import temporal_noise_e
 from render.backend import dr, mi
@@ -248,7 +249,7 @@ def test_quick_study_writes_a_consistent_study(tmp_path):
     for name in ("study.json", "designs.json", "summary.md", "pareto.png", "band.png", "strata.png", "optimisers.png"):
         assert (out / name).is_file(), name
     study = json.loads((out / "study.json").read_text())
-    designs = json.loads((out / "designs.json").read_text())["designs"]
+    designs = read_designs(out / "designs.json")
     assert len(designs) == study["evaluated_designs"]
     feasible = [d for d in designs if d["feasible"]]
     assert study["best"]["feasible"]
