@@ -8,7 +8,8 @@ def register(subparsers) -> None:
     demo = subparsers.add_parser(
         "demo", help="render the bench-small scene at 940 nm and print the dermis spectra (first run after setup)")
     demo.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
-    demo.add_argument("--spp", type=int, default=32, help="samples per pixel (default 32)")
+    demo.add_argument("--spp", type=int, default=None,
+                      help="samples per pixel (default: the estimator's, 4 sub-pixel samples for the kernel)")
     demo.set_defaults(func=_run)
 
 
@@ -20,4 +21,5 @@ def _run(args: argparse.Namespace) -> int:
     if code:
         return code
     print("\n== bench-small at 940 nm (fast skin interface) ==")
-    return main(["render", "bench-small", "--band", "940", "--spp", str(args.spp), "--out", args.out])
+    return main(["render", "bench-small", "--band", "940", "--out", args.out,
+                 *(["--spp", str(args.spp)] if args.spp else [])])

@@ -131,10 +131,11 @@ def integration_register(tof: TofCamera, exposure_s: float, name: str) -> int:
 
 
 def tof_renderer(scene: Scene, camera: Camera, radiant_intensity_w_sr: float, half_angle_deg: float,
-                 modulation_frequency_hz: float, estimator: str = "reference") -> CameraRenderer:
+                 modulation_frequency_hz: float, estimator: str | None = None) -> CameraRenderer:
     """A renderer of `camera` lit only by its own modulated source, a point on the camera centre aimed
     along its optical axis (on-axis intensity W/sr, cos^m beam of the given half angle, degrees), with
-    phasors at `modulation_frequency_hz` (Hz), by the named image estimator (`render.estimators`)."""
+    phasors at `modulation_frequency_hz` (Hz), by the named image estimator (default: the scene's,
+    `render.estimators.estimator_name`)."""
     lights = PointLights.single(camera.position_mm, camera.extrinsics()[0][2], radiant_intensity_w_sr, half_angle_deg)
     return camera_renderer(scene, camera, estimator, lights=lights, f_mod_hz=modulation_frequency_hz)
 
@@ -158,10 +159,11 @@ def _seeds(seed: int, n_cameras: int) -> tuple[list[np.random.SeedSequence], np.
 
 
 def capture(scene: Scene, seed: int, spp: int | None = None, cameras: list[str] | None = None, progress: bool = False,
-            n_control_points: int = 10, estimator: str = "reference") -> SceneCapture:
-    """Render and expose every camera of `scene` (or the named subset) with `spp` samples per pixel
-    (default: the scene's; for the `kernel` estimator, sub-pixel samples, default 4) by the named
-    image estimator (`render.estimators`); see the module docstring."""
+            n_control_points: int = 10, estimator: str | None = None) -> SceneCapture:
+    """Render and expose every camera of `scene` (or the named subset) by the named image estimator
+    (default: the scene's, `render.estimators.estimator_name`) with `spp` samples per pixel
+    (default: the scene's `render.spp` for the reference walk, `render.kernel.sub_samples` sub-pixel
+    samples for the kernel); see the module docstring."""
     start = time.perf_counter()
     every = scene.all_cameras()
     names = [c.name for c in every]
@@ -180,8 +182,9 @@ def capture(scene: Scene, seed: int, spp: int | None = None, cameras: list[str] 
         interactions += result.stats["interactions"]
         results[camera.name] = result
     points = control_points(scene, {name: r.truth for name, r in results.items()}, n_control_points, point_seed)
-    stats = {"seconds": time.perf_counter() - start, "spp": spp or scene.render.spp, "interactions": interactions,
-             "code_version": code_version()}
+    first = next(iter(results.values())).stats
+    stats = {"seconds": time.perf_counter() - start, "estimator": first["estimator"], "spp": first["spp"],
+             "interactions": interactions, "code_version": code_version()}
     return SceneCapture(scene.resolved(), int(seed), results, centrelines(scene), points, stats)
 
 
@@ -214,8 +217,8 @@ def _capture_camera(scene: Scene, camera: Camera, n_bands: int, render_seed: np.
     else:
         exposure = sensor.expose(dc, bands, spectrum, camera.exposure_s, sensor.emva.gain_min, rng)
         tof_frame, frame, electrons = None, exposure.dn, exposure.electrons_mean
-    stats = {"seconds": sum(im.stats["seconds"] for im in images),
-             "interactions": sum(im.stats["interactions"] for im in images),
+    stats = {"seconds": sum(im.stats["seconds"] for im in images), "estimator": images[0].stats["estimator"],
+             "spp": images[0].stats["spp"], "interactions": sum(im.stats["interactions"] for im in images),
              "bands": [im.stats for im in images]}
     return CameraCapture(camera.name, camera.kind, frame, radiance, electrons, bands, weights, tof_frame,
                          camera_truth(scene, camera), calibration(camera), stats)

@@ -40,14 +40,17 @@ def register(subparsers) -> None:
     render.add_argument("scene", help=f"preset name ({', '.join(available_presets())}) or a YAML/JSON scene file")
     render.add_argument("--band", type=float, default=940.0, help="wavelength, nm (470-1700)")
     render.add_argument("--out", required=True, help="output folder")
-    render.add_argument("--spp", type=int, default=None, help="samples per pixel (default: the scene's)")
+    render.add_argument("--spp", type=int, default=None,
+                        help="samples per pixel (default: the scene's render.spp paths for the reference walk, "
+                             "render.kernel.sub_samples sub-pixel samples for the kernel)")
     render.add_argument("--scale", type=float, default=1.0, help="scale camera resolution by F (e.g. 0.25 for a preview)")
     render.add_argument("--camera", default=None, help="render only this camera (default: all)")
     render.add_argument("--interface", choices=("fast", "exact"), default=None, help="skin interface (default: the scene's)")
     render.add_argument("--seed", type=int, default=None, help="random seed (default: the scene's)")
-    render.add_argument("--estimator", choices=("reference", "kernel"), default="reference",
-                        help="image estimator: the brute-force walk (reference) or the skin tables reused by every "
-                             "pixel (kernel: fast interface only; --spp is then sub-pixel samples, default 4)")
+    render.add_argument("--estimator", choices=("reference", "kernel"), default=None,
+                        help="image estimator (default: the scene's render.estimator, else kernel with the fast "
+                             "interface and reference with the exact one): the skin tables reused by every pixel "
+                             "(kernel) or the brute-force walk (reference)")
     render.set_defaults(func=_run_render)
 
 

@@ -42,7 +42,10 @@ LANES_PER_PASS = 1 << 21
 class BandImage:
     """One band as one camera sees it. Radiance in W m⁻² sr⁻¹ for every LED at full intensity at
     this wavelength; `stderr` is the per-pixel standard error of `radiance` over passes. For a TOF
-    render, `phasor_re`/`phasor_im` are the radiance-weighted cos/sin of the path phase."""
+    render, `phasor_re`/`phasor_im` are the radiance-weighted cos/sin of the path phase. `passes`
+    (n, H, W): the radiance of each of the n independent passes (batches) whose mean is `radiance`;
+    errors of quantities averaged over many pixels come from their spread, since the pixels of one
+    pass can be correlated (they are with the kernel estimator)."""
 
     band_nm: float
     radiance: np.ndarray
@@ -53,6 +56,7 @@ class BandImage:
     phasor_re: np.ndarray | None
     phasor_im: np.ndarray | None
     stats: dict
+    passes: np.ndarray | None = None
 
 
 def camera_model(camera) -> CameraModel:
@@ -198,12 +202,13 @@ class CameraRenderer:
         radiance = mean["sub"] + mean["glare"] + mean["bg"]
         stderr = np.std(pass_means, axis=0, ddof=1) / math.sqrt(passes) * PER_MM2_TO_PER_M2
         stats.update(seconds=time.perf_counter() - start, spp=spp, passes=passes, band_nm=band_nm,
-                     interface=self.interface, seed=seed)
+                     interface=self.interface, seed=seed, estimator="reference")
         shape = (height, width)
         tof = self.f_mod_hz > 0
         return BandImage(band_nm, radiance.reshape(shape), mean["sub"].reshape(shape), mean["glare"].reshape(shape),
                          mean["bg"].reshape(shape), stderr.reshape(shape),
-                         mean["re"].reshape(shape) if tof else None, mean["im"].reshape(shape) if tof else None, stats)
+                         mean["re"].reshape(shape) if tof else None, mean["im"].reshape(shape) if tof else None, stats,
+                         np.stack(pass_means).reshape(passes, *shape) * PER_MM2_TO_PER_M2)
 
     def _pass(self, k: int, n_samples: int, seed: int, stats: dict) -> dict:
         width, height = self.camera.width_px, self.camera.height_px

@@ -23,8 +23,10 @@ illumination and for a straight vein of constant depth (curved, diving or branch
 local distance and depth; crossing shadows multiply); texture enters at entry and exit but not at
 internal reflections (melanin's exp(−2τ) there is averaged out). Glare and the table under the limb
 are summed over every diode at each sub-pixel sample, without sampling noise. The per-pixel
-standard error is the spread over independent table batches. TOF phasors carry exp(i k L) through
-the same tables (k = 2π f_mod / c): camera leg, tissue path (tallied) and the LED leg at each exit.
+standard error is the spread over independent table batches. For TOF every table and field has a
+second, complex channel beside the intensity: the phasor, which carries exp(i k L) (k = 2π f_mod /
+c) through the same tables from the same photons: camera leg, tissue path (tallied) and the LED
+leg at each exit; the intensity channel is the frame's radiance (the TOF's DC).
 """
 from __future__ import annotations
 
@@ -42,34 +44,7 @@ from render.kernel_tally import (Kernel, ShadowProfile, VeinSpec, tally_edge_pro
                                  tally_vein_profiles)
 from render.surface_chart import SurfaceChart
 from render.walk import RegionOptics
-
-
-@dataclass(frozen=True)
-class KernelSettings:
-    """Budgets of the tables (photons) and the chart grid (mm). Defaults: ~0.1 % kernel noise and
-    ~0.15 % shadow-profile noise per band on skin at 940 nm."""
-
-    kernel_photons: int = 2_000_000
-    profile_photons_per_bin: int = 16_000
-    batches: int = 8
-    cell_mm: float = 0.2
-    kernel_half_width_mm: float = 15.0
-    profile_fine_bin_mm: float = 0.2
-    profile_growth: float = 1.2
-    profile_reach_mm: float = 16.0
-    depth_step_mm: float = 0.25
-
-    def __post_init__(self) -> None:
-        for name in ("kernel_photons", "profile_photons_per_bin", "batches"):
-            value = getattr(self, name)
-            if not (isinstance(value, int) and value >= 2):
-                raise ValueError(f"{name}: must be an integer >= 2, got {value!r}")
-        for name in ("cell_mm", "kernel_half_width_mm", "profile_fine_bin_mm", "profile_reach_mm", "depth_step_mm"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and 0 < value <= 100):
-                raise ValueError(f"{name}: must be in (0, 100] mm, got {value!r}")
-        if not 1.0 <= self.profile_growth <= 2.0:
-            raise ValueError(f"profile_growth: must be in [1, 2], got {self.profile_growth!r}")
+from scenes.settings import KernelSettings
 
 
 def profile_bin_edges(radius_mm: float, settings: KernelSettings) -> np.ndarray:
@@ -121,11 +96,12 @@ class KernelRenderer(CameraRenderer):
 
     def __init__(self, scene, camera, interface: str | None = None, lights=None, f_mod_hz: float = 0.0,
                  roughness: float = 0.3, similarity: bool | None = None, settings: KernelSettings | None = None):
+        """`settings`: the tables' budgets (default: the scene's `render.kernel`)."""
         super().__init__(scene, camera, interface, lights, f_mod_hz, roughness, similarity)
         if self.interface != "fast":
             raise ValueError(f"interface: the kernel estimator needs the 'fast' skin interface, got {self.interface!r} "
                              "(render 'exact' with the reference estimator)")
-        self.settings = settings or KernelSettings()
+        self.settings = settings or scene.render.kernel
         self.chart = SurfaceChart.of(self.stack)
 
     # -- tables ---------------------------------------------------------------------------------
@@ -153,8 +129,7 @@ class KernelRenderer(CameraRenderer):
         s = self.settings
         kernel = tally_kernel(self.stack, optics, self.surface, s.kernel_photons, s.batches, seed, s.cell_mm,
                               s.kernel_half_width_mm, self.scene.render.max_depth, self.f_mod_hz)
-        total = complex(kernel.total.mean())
-        reference = total if self.f_mod_hz else total.real
+        reference = np.array([kernel.total.mean()] + ([kernel.phasor_total.mean()] if self.f_mod_hz else []))
         edge = None
         edges_mm = edge_bin_edges(s)
         if grid is not None and min(float(d.min()) for d in self._edge_distances(*grid.coordinates())) < edges_mm[-1]:
@@ -197,8 +172,8 @@ class KernelRenderer(CameraRenderer):
         return _Grid(lo_u, lo_v, cell, shape)
 
     def _exit_field(self, grid: _Grid) -> np.ndarray:
-        """E(x′) on the grid (W/mm²): Fresnel-weighted LED irradiance × the exit texture's
-        transmittance, × exp(i k d_LED) for TOF."""
+        """E(x′) on the grid (W/mm²) per channel (channels, rows, columns): the Fresnel-weighted LED
+        irradiance × the exit texture's transmittance, and for TOF the same × exp(i k d_LED)."""
         gu, gv = grid.coordinates()
         points, normals = self.chart.to_world(gu.ravel(), gv.ravel())
         p = mi.Vector3f(*[mi.Float(points[:, k].astype(np.float32)) for k in range(3)])
@@ -206,47 +181,66 @@ class KernelRenderer(CameraRenderer):
         e, dist = self.surface.fresnel_irradiance(p, n)
         if self.surface.screen is not None:
             e = e * self.surface.screen.crossing(p)
-        field = np.asarray(e, np.float64)
-        if self.f_mod_hz:
-            field = field * np.exp(1j * self.k_mod * np.asarray(dist, np.float64))
-        return field.reshape(grid.shape)
+        field = np.asarray(e, np.float64).reshape(grid.shape)
+        if not self.f_mod_hz:
+            return field[None]
+        phase = np.exp(1j * self.k_mod * np.asarray(dist, np.float64)).reshape(grid.shape)
+        return np.stack([field.astype(complex), field * phase])
 
     def _shadow_fields(self, grid: _Grid, profiles: list[list[ShadowProfile]], edge: ShadowProfile | None,
-                       batches: int) -> list[np.ndarray]:
-        """Per batch, Π over veins of S_v(d) on the grid cells, d and the depth taken at the nearest
-        point of the vein's chart centreline, times the edges' S(e). The distances are computed
-        once; only the tabulated profiles differ between batches."""
+                       batches: int, with_veins: bool = True) -> list[np.ndarray]:
+        """Per batch, Π over veins of S_v(d) on the grid cells per channel (channels, rows, columns),
+        d and the depth taken at the nearest point of the vein's chart centreline, times the edges'
+        S(e). The distances are computed
+        once; only the tabulated profiles differ between batches. Without veins: the edges only."""
         gu, gv = grid.coordinates()
         edge_distances = self._edge_distances(gu, gv) if edge is not None else []
-        veins = [_polyline_distance(gu, gv, cu, cv, ch) for cu, cv, ch in self._vein_depths()]
+        veins = [_polyline_distance(gu, gv, cu, cv, ch) for cu, cv, ch in self._vein_depths()] if with_veins else []
         rows = np.arange(grid.shape[0])[:, None]
         cols = np.arange(grid.shape[1])[None, :]
         fields = []
+        channels = 2 if self.f_mod_hz else 1
         for batch in range(batches):
-            total = np.ones(grid.shape, complex if self.f_mod_hz else float)
-            for dist in edge_distances:
-                inside = _interp(np.maximum(dist, 0.0), edge.distance_mm, edge.shadow[batch])
-                total = total * np.where(dist > edge.distance_mm[-1], 1.0, inside)
-            for (dist, depth), per_vein in zip(veins, profiles):
-                values = [np.where(dist > prof.distance_mm[-1], 1.0,
-                                   _interp(dist, prof.distance_mm, prof.shadow[batch])) for prof in per_vein]
-                if len(values) == 1:
-                    total = total * values[0]
-                    continue
-                nodes = np.array([prof.depth_mm for prof in per_vein])
-                t = np.clip(np.interp(depth, nodes, np.arange(len(nodes))), 0, len(nodes) - 1)
-                k = np.minimum(t.astype(int), len(nodes) - 2)
-                frac = t - k
-                stacked = np.stack(values)
-                total = total * ((1 - frac) * stacked[k, rows, cols] + frac * stacked[k + 1, rows, cols])
-            fields.append(total)
+            per_channel = []
+            for c in range(channels):
+                total = np.ones(grid.shape, complex if c else float)
+                for dist in edge_distances:
+                    inside = _interp(np.maximum(dist, 0.0), edge.distance_mm, edge.channel(c)[batch])
+                    total = total * np.where(dist > edge.distance_mm[-1], 1.0, inside)
+                for (dist, depth), per_vein in zip(veins, profiles):
+                    values = [np.where(dist > prof.distance_mm[-1], 1.0,
+                                       _interp(dist, prof.distance_mm, prof.channel(c)[batch])) for prof in per_vein]
+                    if len(values) == 1:
+                        total = total * values[0]
+                        continue
+                    nodes = np.array([prof.depth_mm for prof in per_vein])
+                    t = np.clip(np.interp(depth, nodes, np.arange(len(nodes))), 0, len(nodes) - 1)
+                    k = np.minimum(t.astype(int), len(nodes) - 2)
+                    frac = t - k
+                    stacked = np.stack(values)
+                    total = total * ((1 - frac) * stacked[k, rows, cols] + frac * stacked[k + 1, rows, cols])
+                per_channel.append(total)
+            fields.append(per_channel)
         return fields
 
     # -- rendering ------------------------------------------------------------------------------
     def render_band(self, band_nm: float, spp: int | None = None, seed: int | None = None,
                     progress: bool = False, optics: RegionOptics | None = None) -> BandImage:
-        """Render one band (nm) with `spp` sub-pixel samples (default 4) and the tables' budgets."""
-        spp = 4 if spp is None else spp
+        """Render one band (nm) with `spp` sub-pixel samples (default: the settings' `sub_samples`)
+        and the tables' budgets."""
+        return self._render(band_nm, spp, seed, optics, twin=False)[0]
+
+    def render_twin(self, band_nm: float, spp: int | None = None, seed: int | None = None,
+                    optics: RegionOptics | None = None) -> tuple[BandImage, BandImage]:
+        """The band with its veins and the same band without them, from the same tables (the
+        vein-free image is the veined one with every shadow profile set to 1): their ratio holds
+        only the tabulated vein shadows, without the kernel's noise."""
+        veined, free = self._render(band_nm, spp, seed, optics, twin=True)
+        return veined, free
+
+    def _render(self, band_nm: float, spp: int | None, seed: int | None, optics: RegionOptics | None,
+                twin: bool) -> list[BandImage]:
+        spp = self.settings.sub_samples if spp is None else spp
         seed = self.scene.render.seed if seed is None else seed
         if not (isinstance(spp, int) and 1 <= spp <= 1024):
             raise ValueError(f"spp: the kernel estimator takes 1 to 1024 sub-pixel samples, got {spp!r}")
@@ -264,44 +258,63 @@ class KernelRenderer(CameraRenderer):
         kernel, profiles, edge = self.tables(optics, seed, grid)
         tables_s = time.perf_counter() - tables_start
         batches = self.settings.batches
-        sub = np.zeros((batches, pixels), complex if self.f_mod_hz else float)
+        channels = 2 if self.f_mod_hz else 1
+        dtype = complex if self.f_mod_hz else float
+        subs = [np.zeros((channels, batches, pixels), dtype) for _ in range(2 if twin else 1)]
         if grid is not None:
             exit_field = self._exit_field(grid)
             shadows = self._shadow_fields(grid, profiles, edge, batches)
+            # the twin keeps the patch's edges: only the veins are taken out
+            free = self._shadow_fields(grid, profiles, edge, batches, with_veins=False) if twin else None
             for b in range(batches):
-                conv = fftconvolve(exit_field, kernel.density[b][::-1, ::-1] * kernel.cell_mm ** 2, mode="same")
-                conv = conv + kernel.beyond[b] * exit_field
-                field = conv * shadows[b]
-                value = np.zeros(len(hit), sub.dtype)
-                value[hit] = grid.sample(field, samples["u"][hit], samples["v"][hit]) * samples["camera"][hit]
-                if self.f_mod_hz:
-                    value = value * np.exp(1j * self.k_mod * samples["t"])
-                sub[b] = np.bincount(samples["pix"], weights=value.real, minlength=pixels)
-                if self.f_mod_hz:
-                    sub[b] = sub[b] + 1j * np.bincount(samples["pix"], weights=value.imag, minlength=pixels)
-        sub = sub / spp * PER_MM2_TO_PER_M2
-        glare = samples["glare"] / spp * PER_MM2_TO_PER_M2
-        bg = samples["table"] / spp * PER_MM2_TO_PER_M2
-        mean_sub = sub.mean(axis=0)
-        radiance = mean_sub.real + glare.real + bg.real
-        stderr = sub.real.std(axis=0, ddof=1) / math.sqrt(batches)
-        shape = (height, width)
-        phasor = mean_sub + glare + bg if self.f_mod_hz else None
+                for c in range(channels):
+                    density, beyond = kernel.channel(c)
+                    cell_weight = density[b][::-1, ::-1] * kernel.cell_mm ** 2
+                    conv = fftconvolve(exit_field[c], cell_weight, mode="same") + beyond[b] * exit_field[c]
+                    fields = [conv * shadows[b][c]] + ([conv * free[b][c]] if twin else [])
+                    for sub, field in zip(subs, fields):
+                        value = np.zeros(len(hit), field.dtype)
+                        value[hit] = grid.sample(field, samples["u"][hit], samples["v"][hit]) * samples["camera"][hit]
+                        if c:  # the phasor: the camera leg's phase
+                            value = value * np.exp(1j * self.k_mod * samples["t"])
+                        sub[c, b] = np.bincount(samples["pix"], weights=value.real, minlength=pixels)
+                        if c:
+                            sub[c, b] = sub[c, b] + 1j * np.bincount(samples["pix"], weights=value.imag,
+                                                                     minlength=pixels)
         tallies = [p for pv in profiles for p in pv] + ([edge] if edge is not None else [])
         stats = {"seconds": time.perf_counter() - start, "tables_seconds": tables_s, "spp": spp, "band_nm": band_nm,
                  "interface": self.interface, "seed": seed, "estimator": "kernel",
                  "interactions": kernel.interactions + sum(p.interactions for p in tallies),
                  "paths": kernel.photons + sum(p.photons for p in tallies), "truncated": 0.0,
-                 "lost_sideways": 0.0, "grid_cells": 0 if grid is None else grid.shape[0] * grid.shape[1]}
-        return BandImage(band_nm, radiance.reshape(shape), mean_sub.real.reshape(shape), glare.real.reshape(shape),
-                         bg.real.reshape(shape), stderr.reshape(shape),
+                 "lost_sideways": 0.0, "grid_cells": 0 if grid is None else grid.shape[0] * grid.shape[1],
+                 "batches": batches}
+        return [self._band_image(band_nm, sub, samples, spp, stats) for sub in subs]
+
+    def _band_image(self, band_nm: float, sub: np.ndarray, samples: dict, spp: int, stats: dict) -> BandImage:
+        """A `BandImage` from the per-channel and batch subsurface sums `sub` (channels, batches,
+        pixels) and the samples' glare and table radiance (channels, pixels): the intensity from
+        channel 0, the TOF phasor from channel 1; `passes` holds the per-batch radiance images."""
+        width, height = self.camera.width_px, self.camera.height_px
+        sub = sub / spp * PER_MM2_TO_PER_M2
+        glare = samples["glare"] / spp * PER_MM2_TO_PER_M2
+        bg = samples["table"] / spp * PER_MM2_TO_PER_M2
+        intensity = sub[0].real
+        mean_sub = intensity.mean(axis=0)
+        direct = glare[0].real + bg[0].real
+        radiance = mean_sub + direct
+        stderr = intensity.std(axis=0, ddof=1) / math.sqrt(len(intensity))
+        shape = (height, width)
+        phasor = sub[1].mean(axis=0) + glare[1] + bg[1] if self.f_mod_hz else None
+        passes = (intensity + direct).reshape(len(intensity), *shape)
+        return BandImage(band_nm, radiance.reshape(shape), mean_sub.reshape(shape), glare[0].real.reshape(shape),
+                         bg[0].real.reshape(shape), stderr.reshape(shape),
                          phasor.real.reshape(shape) if phasor is not None else None,
-                         phasor.imag.reshape(shape) if phasor is not None else None, stats)
+                         phasor.imag.reshape(shape) if phasor is not None else None, dict(stats), passes)
 
     def _samples(self, spp: int, seed: int) -> dict[str, np.ndarray]:
         """Sub-pixel samples: stratified positions (an m × m grid with seeded jitter when spp = m²),
         their skin hits in chart coordinates, A(x_p), the camera leg t, and the glare and table
-        radiance summed over every diode (complex phasors with TOF)."""
+        radiance summed over every diode per channel (the intensity, and with TOF the phasor)."""
         width, height = self.camera.width_px, self.camera.height_px
         lanes = width * height * spp
         lane = dr.arange(mi.UInt32, lanes)
@@ -321,7 +334,8 @@ class KernelRenderer(CameraRenderer):
         to_camera = -d
         camera = dr.select(hit, self.surface.camera_factor(x, normal, to_camera), 0.0)
         count = self.lights.count
-        glare = np.zeros(lanes, complex if self.f_mod_hz else float)
+        channels = 2 if self.f_mod_hz else 1
+        glare = np.zeros((channels, lanes), complex if self.f_mod_hz else float)
         table = np.zeros_like(glare)
         for i in range(count):
             pick = dr.opaque(mi.Float, (i + 0.5) / count)
@@ -331,18 +345,18 @@ class KernelRenderer(CameraRenderer):
             b = b / count
             dr.eval(g, g_dist, b, b_path)
             g_np, b_np = np.asarray(g, np.float64), np.asarray(b, np.float64)
+            glare[0] += g_np
+            table[0] += b_np
             if self.f_mod_hz:
-                g_np = g_np * np.exp(1j * self.k_mod * (np.asarray(t, np.float64) + np.asarray(g_dist, np.float64)))
-                b_np = b_np * np.exp(1j * self.k_mod * np.asarray(b_path, np.float64))
-            glare += g_np
-            table += b_np
+                glare[1] += g_np * np.exp(1j * self.k_mod * (np.asarray(t, np.float64) + np.asarray(g_dist, np.float64)))
+                table[1] += b_np * np.exp(1j * self.k_mod * np.asarray(b_path, np.float64))
         pixels = width * height
         pix_np = np.asarray(pix, np.int64)
         per_pixel = {}
         for key, value in (("glare", glare), ("table", table)):
-            acc = np.bincount(pix_np, weights=value.real, minlength=pixels).astype(value.dtype)
+            acc = np.stack([np.bincount(pix_np, weights=v.real, minlength=pixels) for v in value]).astype(value.dtype)
             if np.iscomplexobj(value):
-                acc = acc + 1j * np.bincount(pix_np, weights=value.imag, minlength=pixels)
+                acc = acc + 1j * np.stack([np.bincount(pix_np, weights=v.imag, minlength=pixels) for v in value])
             per_pixel[key] = acc
         points = np.stack([np.asarray(c, np.float64) for c in (x.x, x.y, x.z)], -1)
         hit_np = np.asarray(hit, bool)

@@ -8,8 +8,11 @@ Fresnel-weighted irradiance, before the photon is reflected back with probabilit
 
 * `tally_kernel`: the spatially resolved reflectance k(Δu, Δv) of the vein-free stack, tallied per
   mm² on a square grid of chart cells (`render.surface_chart`) around the launch point, with the
-  weight that lands beyond the grid kept apart (CONV's impulse response, Wang & Jacques 1995). With
-  f_mod_hz it is complex: each score carries exp(i k L), L the optical path in the tissue.
+  weight that lands beyond the grid kept apart (CONV's impulse response, Wang & Jacques 1995).
+
+Every table holds the intensity (each score as it is); with f_mod_hz also the path-length phasor
+(each score times exp(i k L), L the optical path in the tissue), from the same photons. Channel 0
+is the intensity and channel 1 the phasor (`Kernel.channel`, `ShadowProfile.channel`).
 * `tally_vein_profiles`: the shadow of each straight vein, S(d) = 1 + ΔT(d)/T, for photons entering
   at the chart distance d from the vein's axis; ΔT is the change of their total score when the vein
   is there, measured with the same random numbers with and without it (correlated sampling: a path
@@ -38,20 +41,33 @@ EDGE_HALF_WIDTH_MM = 100.0
 
 @dataclass
 class Kernel:
-    """k per batch (batches, 2n+1 rows along v, 2n+1 columns along u) in mm⁻² (complex with TOF),
-    centred on the launch point, the cell size `cell_mm`, the
-    total beyond the grid per batch, and walk statistics."""
+    """k per batch (batches, 2n+1 rows along v, 2n+1 columns along u) in mm⁻², centred on the
+    launch point, the cell size `cell_mm`, the total beyond the grid per batch, walk statistics,
+    and with TOF the same for the phasor (complex; None without)."""
 
     density: np.ndarray
     cell_mm: float
     beyond: np.ndarray
     interactions: int
     photons: int
+    phasor_density: np.ndarray | None = None
+    phasor_beyond: np.ndarray | None = None
+
+    def channel(self, c: int) -> tuple[np.ndarray, np.ndarray]:
+        """(density, beyond) of channel 0 (intensity) or 1 (phasor)."""
+        return (self.density, self.beyond) if c == 0 else (self.phasor_density, self.phasor_beyond)
 
     @property
     def total(self) -> np.ndarray:
         """∫ k dA per batch (the grid plus what lies beyond it)."""
         return self.density.sum(axis=(1, 2)) * self.cell_mm ** 2 + self.beyond
+
+    @property
+    def phasor_total(self) -> np.ndarray | None:
+        """The phasor's ∫ k dA per batch (None without TOF)."""
+        if self.phasor_density is None:
+            return None
+        return self.phasor_density.sum(axis=(1, 2)) * self.cell_mm ** 2 + self.phasor_beyond
 
 
 @dataclass
@@ -66,6 +82,11 @@ class ShadowProfile:
     radius_mm: float
     interactions: int
     photons: int
+    phasor_shadow: np.ndarray | None = None
+
+    def channel(self, c: int) -> np.ndarray:
+        """S of channel 0 (intensity) or 1 (the phasor's, complex)."""
+        return self.shadow if c == 0 else self.phasor_shadow
 
 
 class _TallyExit:
@@ -95,12 +116,11 @@ class _TallyExit:
             side = 2 * half + 1
             inside = (i >= 0) & (i < side) & (j >= 0) & (j < side)
             index = mi.UInt32(dr.select(inside, j * side + i, side * side))
+            dr.scatter_reduce(dr.ReduceOp.Add, acc[0], score, index)
             if self.k_mod:
                 s, c = dr.sincos(self.k_mod * path_mm)
-                dr.scatter_reduce(dr.ReduceOp.Add, acc[0], score * c, index)
-                dr.scatter_reduce(dr.ReduceOp.Add, acc[1], score * s, index)
-            else:
-                dr.scatter_reduce(dr.ReduceOp.Add, acc[0], score, index)
+                dr.scatter_reduce(dr.ReduceOp.Add, acc[1], score * c, index)
+                dr.scatter_reduce(dr.ReduceOp.Add, acc[2], score * s, index)
             score = mi.Float(0.0)
         return score, mi.Float(0.0), w * reflected, reflect(d, normal)
 
@@ -143,7 +163,7 @@ def tally_kernel(stack: LayerStack, optics: RegionOptics, surface, photons: int,
     half = int(math.ceil(half_width_mm / cell_mm))
     side = 2 * half + 1
     k_mod = 2 * math.pi * f_mod_hz / C_MM_PER_S
-    acc = [dr.zeros(mi.Float, side * side + 1) for _ in range(2 if k_mod else 1)]
+    acc = [dr.zeros(mi.Float, side * side + 1) for _ in range(3 if k_mod else 1)]
     exit_ = _TallyExit(surface, free.kind, free.radius_mm, k_mod, grid=(cell_mm, half, acc))
     walker = Walker(geometry, layer_optics, exit_, max_depth=max_depth)
     per_batch = photons // batches
@@ -155,20 +175,23 @@ def tally_kernel(stack: LayerStack, optics: RegionOptics, surface, photons: int,
                             dr.zeros(mi.UInt32, per_batch))
         totals = walker.run(photons_b, n_outputs=1)
         interactions += totals.interactions
-        values = np.asarray(acc[0], np.float64)
+        channels = [np.asarray(acc[0], np.float64)]
         if k_mod:
-            values = values + 1j * np.asarray(acc[1], np.float64)
-        density.append(values[:-1].reshape(side, side) / (per_batch * cell_mm ** 2))  # rows v, columns u
-        beyond.append(values[-1] / per_batch)
-    return Kernel(np.stack(density), cell_mm, np.array(beyond), interactions, per_batch * batches)
+            channels.append(np.asarray(acc[1], np.float64) + 1j * np.asarray(acc[2], np.float64))
+        values = np.stack(channels)
+        density.append(values[:, :-1].reshape(len(channels), side, side) / (per_batch * cell_mm ** 2))  # rows v, columns u
+        beyond.append(values[:, -1] / per_batch)
+    density, beyond = np.stack(density, axis=1), np.stack(beyond, axis=1)  # (channels, batches, ...)
+    phasor = (density[1], beyond[1]) if k_mod else (None, None)
+    return Kernel(density[0].real, cell_mm, beyond[0].real, interactions, per_batch * batches, *phasor)
 
 
 def _twin_profiles(perturbed: list[tuple[LayerStack, list]], reference: tuple[LayerStack, list], clip, surface,
                    photons_per_bin: int, edges_mm: np.ndarray, position, batches: int, seed: int, max_depth: int,
                    f_mod_hz: float) -> tuple[np.ndarray, list[np.ndarray], np.ndarray, int, int]:
-    """Mean total score per photon, per batch and distance bin, of the same photons walked through
-    each perturbed (stack, coefficients) and once through the reference one: (bin centres, one
-    (batches, bins) array per perturbed stack, the reference's, events, paths). `position(d)` gives
+    """Mean total score per photon, per channel, batch and distance bin, of the same photons walked
+    through each perturbed (stack, coefficients) and once through the reference one: (bin centres,
+    one (channels, batches, bins) array per perturbed stack, the reference's, events, paths). `position(d)` gives
     the chart launch point (u, v) at distance d; `clip` bounds the reference walk's exits."""
     k_mod = 2 * math.pi * f_mod_hz / C_MM_PER_S
     walkers = []
@@ -194,9 +217,10 @@ def _twin_profiles(perturbed: list[tuple[LayerStack, list]], reference: tuple[La
             totals = walker.run(_launch(surface, kind, radius, u, n, seed * 1_000_003 + 17 * b + 5, pid, v),
                                 n_outputs=bins)
             interactions += totals.interactions
-            out.append((totals.top_re + 1j * totals.top_im if k_mod else totals.top) / photons_per_bin)
+            channels = [totals.top] + ([totals.top_re + 1j * totals.top_im] if k_mod else [])
+            out.append(np.stack(channels) / photons_per_bin)
     centres = 0.5 * (edges_mm[:-1] + edges_mm[1:])
-    arrays = [np.stack(m) for m in means]
+    arrays = [np.stack(m, axis=1) for m in means]
     return centres, arrays[:-1], arrays[-1], interactions, len(walkers) * n * batches
 
 
@@ -218,13 +242,13 @@ class VeinSpec:
     radius_mm: float
 
 
-def tally_vein_profiles(stack: LayerStack, optics: RegionOptics, veins: list[VeinSpec], reference_total: complex,
+def tally_vein_profiles(stack: LayerStack, optics: RegionOptics, veins: list[VeinSpec], reference_total: np.ndarray,
                         surface, photons_per_bin: int, edges_mm: np.ndarray, batches: int, seed: int, max_depth: int,
                         f_mod_hz: float = 0.0) -> list[ShadowProfile]:
     """S(d) of each straight vein along v in the distance bins `edges_mm` (values at the bin
     centres), from `photons_per_bin` photons per bin and batch entering uniformly within the bin.
     The same photons walk every vein's stack and, once, the vein-free one; `reference_total` is the
-    kernel's total T (complex with TOF)."""
+    kernel's total T per channel (its mean over batches: the intensity's, and with TOF the phasor's)."""
     free = _vein_free(stack)
     n_l = free.n_layers
     perturbed = []
@@ -237,8 +261,10 @@ def tally_vein_profiles(stack: LayerStack, optics: RegionOptics, veins: list[Vei
         perturbed, (free, _layer_coefficients(optics, n_l)), None, surface, photons_per_bin, edges_mm,
         lambda d: (d, mi.Float(0.0)), batches, seed, max_depth, f_mod_hz)
     share = interactions // max(len(veins), 1), paths // max(len(veins), 1)
-    return [ShadowProfile(centres, 1 + (w - without) / reference_total, v.depth_mm, v.radius_mm, *share)
-            for v, w in zip(veins, with_vein)]
+    total = np.asarray(reference_total)[:, None, None]
+    shadows = [1 + (w - without) / total for w in with_vein]  # (channels, batches, bins)
+    return [ShadowProfile(centres, sh[0].real, v.depth_mm, v.radius_mm, *share, sh[1] if len(sh) > 1 else None)
+            for v, sh in zip(veins, shadows)]
 
 
 def tally_edge_profile(stack: LayerStack, optics: RegionOptics, axis: int, surface,
@@ -262,4 +288,5 @@ def tally_edge_profile(stack: LayerStack, optics: RegionOptics, axis: int, surfa
     centres, (edged_total,), cut_total, interactions, paths = _twin_profiles(
         [(edged, coeff)], (free, coeff), (axis, bound), surface, photons_per_bin, edges_mm, position, batches, seed,
         max_depth, f_mod_hz)
-    return ShadowProfile(centres, edged_total / cut_total, 0.0, 0.0, interactions, paths)
+    ratio = edged_total / cut_total  # (channels, batches, bins)
+    return ShadowProfile(centres, ratio[0].real, 0.0, 0.0, interactions, paths, ratio[1] if len(ratio) > 1 else None)

@@ -9,7 +9,7 @@ from .geometry import SceneGeometry, VeinTube
 from .presets import PRESET_DIR, available_presets, load_scene, save_scene
 from .rig import BandpassFilter, Camera, CameraOptics, LedArray, LinearLayout, StereoPair
 from .scene import Scene, SceneTissues
-from .settings import RenderSettings
+from .settings import KernelSettings, RenderSettings
 from .texture import InkTexture, MelaninTexture
 
 __all__ = [
@@ -27,6 +27,7 @@ __all__ = [
     "MelaninTexture",
     "PRESET_DIR",
     "PlanarSite",
+    "KernelSettings",
     "RenderSettings",
     "Scene",
     "SceneError",

@@ -3,15 +3,15 @@ adapted maximum curvature and by k-means, eqs. 5-7) and Table 2 (per-axis positi
 mapped from the SWIR image onto the TOF camera's 3-D surface).
 
 Per scene (`fernandez2017-hand-dorsum | -wrist | -forearm`):
-- SWIR: the low-noise radiance of `twin_render` (with and without veins from the same random
-  numbers; one band at the LED peak, the monochromatic limit) at `swir_scale` of the GoldEye's
-  636×508 pixels, exposed at the preset's exposure by the sensor model, segmented by
+- SWIR: the clean frame of the kernel estimator (`twin_render`: with and without veins from one
+  set of tables, budgets `kernel`; one band at the LED peak, the monochromatic limit) at
+  `swir_scale` of the GoldEye's 636×508 pixels, exposed at the preset's exposure by the sensor model, segmented by
   `fernandez2017_max_curvature` and `fernandez2017_kmeans` on the whole frame (the methods find the
   limb themselves, Otsu + 10/15 px dilations, pixel lengths times `swir_scale`). Scored as the
   paper did (Sect. 3): inside the mask the segmentation used (the AND of its two masks), against
   the exact geometric vein mask (`render.truth` vein ids) instead of hand labels;
-- TOF: `render.capture` of the SR4000 (its own 850 nm illumination, path-length phasors, AMCW taps)
-  at `tof_exposure_s`; a saturated pixel has no valid distance;
+- TOF: `render.capture` of the SR4000 (its own 850 nm illumination, path-length phasors from the
+  same estimator, AMCW taps) at `tof_exposure_s`; a saturated pixel has no valid distance;
 - registration (Sect. 2.2): the paper picked 5 control-point pairs in each of 20 scenes (N = 100);
   here `registration_pairs` skin points seen by both cameras are drawn over the three scenes with
   `render.truth.control_points`, their pixel positions get a hand-picking error of
@@ -26,7 +26,6 @@ Per scene (`fernandez2017-hand-dorsum | -wrist | -forearm`):
 """
 from __future__ import annotations
 
-import dataclasses
 import time
 from dataclasses import dataclass
 from typing import Any, Callable
@@ -42,7 +41,7 @@ from render.capture import capture
 from render.camera_views import scaled_camera
 from render.image import camera_model
 from render.truth import CameraTruth, calibration, camera_truth, control_points
-from scenes import Camera, Scene
+from scenes import Camera, KernelSettings, Scene
 
 from .frames import expose
 from .twin_render import render_twin
@@ -61,11 +60,9 @@ class Paper1Settings:
 
     scenes: tuple[str, ...] = PAPER1_SCENES
     swir_scale: float = 1.0
-    swir_spp: int = 16
-    tof_spp: int = 32
+    #: The kernel estimator's budgets for the SWIR and TOF frames.
+    kernel: KernelSettings = KernelSettings()
     tof_exposure_s: float = 0.0013
-    background_sigma_mm: float = 4.5
-    attenuation_sigma_mm: float = 1.5
     registration_pairs: int = 100
     picking_sigma_px: float = 0.5
     #: ε of eq. (4) in SWIR px: 3 × the picking error once the TOF's is scaled by f_swir / f_tof (~3.8)
@@ -78,10 +75,6 @@ class Paper1Settings:
             raise ValueError("scenes: give at least one paper-1 scene")
         if not 0 < self.swir_scale <= 1:
             raise ValueError(f"swir_scale: must be in (0, 1], got {self.swir_scale}")
-        for name in ("swir_spp", "tof_spp"):
-            value = getattr(self, name)
-            if not (isinstance(value, int) and 2 <= value <= 4096):
-                raise ValueError(f"{name}: must be an integer in [2, 4096], got {value!r}")
         if not (isinstance(self.registration_pairs, int) and 2 * len(self.scenes) <= self.registration_pairs <= 10_000):
             raise ValueError(f"registration_pairs: must be an integer in [{2 * len(self.scenes)}, 10000], "
                              f"got {self.registration_pairs!r}")
@@ -96,7 +89,7 @@ class Paper1Settings:
                              f"got {self.control_points_per_scene!r}")
 
     def record(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
+        return {**{name: getattr(self, name) for name in self.__dataclass_fields__}, "kernel": self.kernel.model_dump()}
 
 
 @dataclass(frozen=True)
@@ -119,14 +112,15 @@ class SceneResult:
 
 
 def paper1_scene(name: str, settings: Paper1Settings) -> Scene:
-    """The preset with the similarity relation, one render band at the LED peak and the TOF camera's
-    integration time set to `tof_exposure_s` (the presets' 3.3 ms saturates most skin pixels of the
-    SR4000 model: median skin confidence 0)."""
+    """The preset with the similarity relation, the kernel estimator with the settings' budgets, one
+    render band at the LED peak and the TOF camera's integration time set to `tof_exposure_s` (the
+    presets' 3.3 ms saturates most skin pixels of the SR4000 model: median skin confidence 0)."""
     scene = scenes.load_scene(name)
     kinds = [c.kind for c in scene.cameras]
     if not {"swir", "tof"} <= set(kinds):
         raise ValueError(f"scenes: {name!r} must have a SWIR and a TOF camera, has {sorted(kinds)}")
     return scene.with_overrides(paths={"render.similarity": True, "render.bands_nm": [scene.leds[0].peak_nm],
+                                       "render.estimator": "kernel", "render.kernel": settings.kernel.model_dump(),
                                        f"cameras[{kinds.index('tof')}].exposure_s": settings.tof_exposure_s})
 
 
@@ -204,11 +198,10 @@ def _image_scene(scene: Scene, settings: Paper1Settings, seed: np.random.SeedSeq
     render_seed, noise_seed, tof_seed = (int(s.generate_state(1)[0]) for s in seed.spawn(3))
     truth = camera_truth(scene, swir)
     band = scene.render.bands_nm[0]
-    twin = render_twin(scene, swir, truth, band, settings.swir_spp, render_seed, settings.background_sigma_mm,
-                       settings.attenuation_sigma_mm)
+    twin = render_twin(scene, swir, band, render_seed)
     _, image = expose(scene, swir, twin.radiance, band, swir.exposure_s, np.random.default_rng(noise_seed))
-    shot = capture(scene, tof_seed, spp=settings.tof_spp, cameras=[tof.name])
-    shadow, _ = vein_shadow(twin.with_veins, twin.without_veins, (truth.vein_id > 0) & truth.roi)
+    shot = capture(scene, tof_seed, cameras=[tof.name])
+    shadow, _ = vein_shadow(twin.with_passes, twin.without_passes, (truth.vein_id > 0) & truth.roi)
     return {"swir": swir, "tof": tof, "truth": truth, "image": image, "tof_capture": shot.cameras[tof.name],
             "shadow": shadow}
 

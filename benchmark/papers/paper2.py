@@ -1,15 +1,18 @@
 """Paper 2 (Chen et al. 2013) on synthetic subjects: each subject's forearm imaged at 940 nm (NIR) and
-470 nm (visible) by one camera of the stereo pair, and each of the three major veins scored as
-detected or not by the known-location observer of `vein_detection`.
+470 nm (visible) by one camera of the stereo pair, the paper's segmentation chain (`chen2013`) run
+on the frame, and each of the three major veins scored as segmented or not along its length
+(`vein_detection.segmented_path_mm`), beside the chance level on the vein-free twin's frame and the
+known-location observer of `vein_detection.score_veins`.
 
 Per subject and band: the subject's scene (`population.subject_scene`) with every LED moved to the
 band (the 850-1060 nm bandpass replaced by a `visible_filter_fwhm_nm` filter centred on 470 nm for
 the visible images: the paper changed the light, and a NIR filter would block it); the left camera
-of the stereo pair at `scale` of its resolution; renders with and without veins at `spp` from the
-same random numbers in the monochromatic limit (one band at the LED peak; `twin_render`); an
-auto-exposure capped at the frame time (dark skin and blue light get fewer electrons, not a longer
-exposure) and the sensor model; the scoring ROI is the skin eroded by `roi_erosion_mm` (the limb's
-grazing edges). The frame kept for figures is the exposed low-noise radiance of `twin_render`.
+of the stereo pair at `scale` of its resolution; clean frames with and without veins from one set of
+kernel tables (budgets `kernel`) in the monochromatic limit (one band at the LED peak;
+`twin_render`); an auto-exposure capped at the frame time (dark skin and blue light get fewer
+electrons, not a longer exposure) and the sensor model; `chen2013` with its pixel lengths (set for
+the full 752×480 frame) times `scale`; the scoring ROI is the skin eroded by `roi_erosion_mm` (the
+limb's grazing edges).
 """
 from __future__ import annotations
 
@@ -21,18 +24,21 @@ from typing import Any, Callable
 import numpy as np
 from scipy import ndimage
 
+import detectors
 import scenes
+from detectors.methods.chen2013 import Chen2013Params
+from detectors.registry import Detector
 from render.capture import camera_sensor
 from render.camera_views import scaled_camera
 from render.truth import camera_truth
-from scenes import Camera, Scene
+from scenes import Camera, KernelSettings, Scene
 
 from .frames import capped_auto_exposure_s, expose
 from .population import PopulationSpec, sample_population, subject_layers_mm, subject_scene
 from .twin_render import pixel_footprint_mm, render_twin
-from .vein_detection import DetectionRule, score_veins
+from .vein_detection import DetectionRule, SegmentationRule, score_veins, segmented_path_mm
 
-__all__ = ["Paper2Settings", "BandResult", "base_scene", "band_scene", "device_camera", "image_subject",
+__all__ = ["Paper2Settings", "BandResult", "base_scene", "band_scene", "device_camera", "device_detector", "image_subject",
            "run_population"]
 
 @dataclass(frozen=True)
@@ -41,24 +47,23 @@ class Paper2Settings:
 
     scene: str = "chen2013-forearm-acf"
     scale: float = 0.25
-    spp: int = 12
+    #: The kernel estimator's budgets: a fifth of the default kernel and half the profile photons
+    #: (~0.15 % render noise per pixel at 940 nm on these 188×120 px frames, below the sensor's).
+    kernel: KernelSettings = KernelSettings(kernel_photons=400_000, profile_photons_per_bin=8_000)
     nir_nm: float = 940.0
     visible_nm: float = 470.0
     visible_filter_fwhm_nm: float = 50.0
     capsule_step_mm: float = 5.0
-    background_sigma_mm: float = 12.0
-    attenuation_sigma_mm: float = 2.0
     roi_erosion_mm: float = 3.0
     max_exposure_s: float = 1 / 60
     population: PopulationSpec = field(default_factory=PopulationSpec)
     rule: DetectionRule = field(default_factory=DetectionRule)
+    segmentation: SegmentationRule = field(default_factory=SegmentationRule)
     seed: int = 2013
 
     def __post_init__(self) -> None:
         if not 0 < self.scale <= 1:
             raise ValueError(f"scale: must be in (0, 1], got {self.scale}")
-        if not (isinstance(self.spp, int) and 2 <= self.spp <= 4096):
-            raise ValueError(f"spp: must be an integer in [2, 4096], got {self.spp!r}")
         if not 0 <= self.roi_erosion_mm <= 30:
             raise ValueError(f"roi_erosion_mm: must be in [0, 30] mm, got {self.roi_erosion_mm}")
         if not 0 < self.capsule_step_mm <= 50:
@@ -70,20 +75,24 @@ class Paper2Settings:
 
     def record(self) -> dict[str, Any]:
         """JSON-ready settings."""
-        return dataclasses.asdict(self)
+        fields = {name: getattr(self, name) for name in self.__dataclass_fields__}
+        nested = {name: dataclasses.asdict(fields[name]) for name in ("population", "rule", "segmentation")}
+        return {**fields, **nested, "kernel": self.kernel.model_dump()}
 
 
 @dataclass(frozen=True)
 class BandResult:
-    """One subject in one band: exposure (s), median skin photo-electrons, each vein's
-    `vein_detection.VeinScore` record, and for figures the frame (scaled to its brightest pixel) and
-    the true vein ids."""
+    """One subject in one band: exposure (s), median skin photo-electrons, per vein the observer's
+    `vein_detection.VeinScore` record (its `detected_mm` as `observer_mm`) with the segmented path
+    `detected_mm` and the chance path `chance_mm` (segmented on the vein-free frame), and for
+    figures the frame (scaled to its brightest pixel), the segmentation and the true vein ids."""
 
     band_nm: float
     exposure_s: float
     skin_electrons: float
     veins: dict[str, dict[str, float]]
     image: np.ndarray
+    segmentation: np.ndarray
     vein_id: np.ndarray
     seconds: float
 
@@ -93,11 +102,13 @@ class BandResult:
 
 
 def base_scene(settings: Paper2Settings) -> Scene:
-    """The preset with the similarity relation, one render band and `capsule_step_mm` capsules."""
+    """The preset with the similarity relation, the kernel estimator with the settings' budgets,
+    one render band and `capsule_step_mm` capsules."""
     scene = scenes.load_scene(settings.scene)
     if scene.site.kind != "forearm" or not scene.stereo_pairs or not scene.veins:
         raise ValueError(f"scene: {settings.scene!r} must be a forearm scene with a stereo pair and veins")
-    paths: dict[str, Any] = {"render.similarity": True, "render.bands_nm": [scene.leds[0].peak_nm]}
+    paths: dict[str, Any] = {"render.similarity": True, "render.bands_nm": [scene.leds[0].peak_nm],
+                             "render.estimator": "kernel", "render.kernel": settings.kernel.model_dump()}
     paths.update({f"veins[{i}].step_mm": settings.capsule_step_mm for i in range(len(scene.veins))})
     return scene.with_overrides(paths=paths)
 
@@ -116,25 +127,46 @@ def device_camera(scene: Scene, scale: float) -> Camera:
     return scaled_camera(scene.stereo_pairs[0].cameras()[0], scale)
 
 
+def device_detector(scale: float) -> Detector:
+    """`chen2013` with every pixel length of its defaults (set for the full 752×480 frame) times
+    `scale` (the matched line at least 3 px)."""
+    defaults = Chen2013Params()
+    lengths = ("dog_sigma_small_px", "dog_sigma_large_px", "lowpass_sigma_px", "normalisation_sigma_px")
+    params: dict[str, Any] = {name: getattr(defaults, name) * scale for name in lengths}
+    params.update(scales_px=tuple(s * scale for s in defaults.scales_px),
+                  line_length_px=max(3.0, defaults.line_length_px * scale),
+                  min_length_px=int(round(defaults.min_length_px * scale)))
+    return detectors.get("chen2013", **params)
+
+
 def image_subject(scene: Scene, band_nm: float, settings: Paper2Settings, seed: np.random.SeedSequence) -> BandResult:
-    """Render, expose and score one subject scene in one band (module docstring)."""
+    """Render, expose, segment and score one subject scene in one band (module docstring)."""
     start = time.perf_counter()
     scene = band_scene(scene, band_nm, settings)
     camera = device_camera(scene, settings.scale)
     truth = camera_truth(scene, camera)
     render_seed, noise_seed = seed.spawn(2)
-    twin = render_twin(scene, camera, truth, band_nm, settings.spp, int(render_seed.generate_state(1)[0]),
-                       settings.background_sigma_mm, settings.attenuation_sigma_mm)
+    twin = render_twin(scene, camera, band_nm, int(render_seed.generate_state(1)[0]))
     exposure = capped_auto_exposure_s(scene, camera, twin.radiance, truth.roi, band_nm, settings.max_exposure_s)
-    frame, image = expose(scene, camera, twin.radiance, band_nm, exposure, np.random.default_rng(noise_seed))
+    noise = int(noise_seed.generate_state(1)[0])
+    frame, image = expose(scene, camera, twin.with_veins, band_nm, exposure, np.random.default_rng(noise))
+    _, free_image = expose(scene, camera, twin.without_veins, band_nm, exposure, np.random.default_rng(noise))
     mm = pixel_footprint_mm(camera, truth)
     roi = ndimage.binary_erosion(truth.roi, iterations=max(1, int(round(settings.roi_erosion_mm / mm))))
+    detector = device_detector(settings.scale)
+    found, chance = detector(image, truth.roi), detector(free_image, truth.roi)
+    segmented = segmented_path_mm(scene, camera, found.centreline & roi, roi, mm, settings.segmentation)
+    by_chance = segmented_path_mm(scene, camera, chance.centreline & roi, roi, mm, settings.segmentation)
     emva = camera_sensor(scene, camera).emva
-    scores = score_veins(scene, camera, truth, twin.with_veins, twin.without_veins, frame.electrons_mean, exposure,
+    scores = score_veins(scene, camera, truth, twin.with_passes, twin.without_passes, frame.electrons_mean, exposure,
                          emva, roi, mm * settings.scale, settings.rule)
-    return BandResult(band_nm, exposure, float(np.median(frame.electrons_mean[truth.roi])),
-                      {score.name: score.record() for score in scores}, image, truth.vein_id,
-                      time.perf_counter() - start)
+    veins = {}
+    for score in scores:
+        record = score.record()
+        veins[score.name] = {**record, "observer_mm": record["detected_mm"], "detected_mm": segmented[score.name],
+                             "chance_mm": by_chance[score.name]}
+    return BandResult(band_nm, exposure, float(np.median(frame.electrons_mean[truth.roi])), veins, image,
+                      found.mask & roi, truth.vein_id, time.perf_counter() - start)
 
 
 def run_population(settings: Paper2Settings, progress: Callable[[int, int], None] | None = None,

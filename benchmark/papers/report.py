@@ -268,20 +268,19 @@ def readme(path: str | Path, paper1: dict[str, Any], paper2: dict[str, Any], con
         "",
         "## How the synthetic images are made (both papers)",
         "",
-        "A vein 3-5 mm under the skin darkens the diffuse image by only a few per cent, while one Monte Carlo camera "
-        "path has a relative standard deviation of ~0.8: at the samples per pixel we can afford (8-16), each pixel "
-        "carries 20-30 % render noise, ten times a real camera's shot noise. So every scene is rendered twice from "
-        "the same random numbers, with and without veins (`benchmark/papers/twin_render.py`): the paths that miss "
-        "the veins are identical, so the ratio with/without is exactly 1 off the veins and holds the vein shadow; "
-        "the low-noise image is the smoothed vein-free image times the smoothed shadow map "
-        f"(paper 1: {s1['background_sigma_mm']} mm and {s1['attenuation_sigma_mm']} mm; paper 2: "
-        f"{s2['background_sigma_mm']} mm and {s2['attenuation_sigma_mm']} mm Gaussians on the skin). The sensor models "
-        "(EMVA 1288) then add real camera noise.",
+        "Every frame comes from the `kernel` image estimator (`render/kernel_image.py`): Monte Carlo tables of "
+        "the skin (its reflectance kernel and each vein's shadow profile, tallied by the validated walk) reused by "
+        "every pixel, so a frame's render noise (~0.1-0.3 % per pixel) lies below the camera's own shot noise and "
+        "the papers' detectors see the veins, not the renderer (`results/kernel_validation.md`: unbiased against "
+        "the brute-force walk on six scenes). The vein-free twin of each frame comes from the same tables "
+        "(`benchmark/papers/twin_render.py`), so each vein's rendered shadow is measured without the kernel's "
+        "noise. The sensor models (EMVA 1288) then add real camera noise.",
         "",
         "## Paper 1: SWIR + TOF vein localisation (Fernández & Armada 2017)",
         "",
-        f"Scenes `{', '.join(s1['scenes'])}`; SWIR at {s1['swir_scale']:g} × 636×508 px, {s1['swir_spp']} spp; "
-        f"TOF SR4000 176×144 px, {s1['tof_spp']} spp, {1000 * s1['tof_exposure_s']:.1f} ms integration. Detection: "
+        f"Scenes `{', '.join(s1['scenes'])}`; SWIR at {s1['swir_scale']:g} × 636×508 px; "
+        f"TOF SR4000 176×144 px, {1000 * s1['tof_exposure_s']:.1f} ms integration; kernel tables of "
+        f"{s1['kernel']['kernel_photons']:,} + {s1['kernel']['profile_photons_per_bin']:,} photons per profile bin. Detection: "
         "`fernandez2017_max_curvature` and `fernandez2017_kmeans` on the whole SWIR frame (Otsu, 10/15 px background "
         "dilations, CLAHE, 1 % saturation; pixel lengths × the SWIR scale). Scored as the paper did, inside the "
         "segmentation's own mask (the AND of its two masks), but against the exact geometric vein mask (pixels whose "
@@ -355,7 +354,8 @@ def readme(path: str | Path, paper1: dict[str, Any], paper2: dict[str, Any], con
         "Age and sex are not modelled (nothing in the renderer depends on them; the paper found no effect). Each "
         f"subject's `chen2013-forearm-acf` scene is imaged at 940 nm and at 470 nm (LEDs moved to the band; the "
         f"850-1060 nm filter replaced by a {s2['visible_filter_fwhm_nm']:g} nm wide one at 470 nm) by the left stereo "
-        f"camera at {s2['scale']:g} × 752×480 px, {s2['spp']} spp, auto-exposure capped at "
+        f"camera at {s2['scale']:g} × 752×480 px (kernel tables of {s2['kernel']['kernel_photons']:,} + "
+        f"{s2['kernel']['profile_photons_per_bin']:,} photons per profile bin), auto-exposure capped at "
         f"{1000 * s2['max_exposure_s']:.1f} ms. The stereo pair's 3-D reconstruction is not run (twice the rendering).",
         "",
         "**What counts as detected** (`benchmark/papers/vein_detection.py`). Running the paper's segmentation chain "

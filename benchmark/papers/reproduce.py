@@ -2,7 +2,7 @@
 agree / disagree and why), paper1.json, paper2.json and the PNG figures.
 
 `full_settings()` is the committed run; `quick_settings()` is a tiny run (one paper-1 scene at
-1/4 scale, four subjects at 1/8 scale, few samples) for tests and smoke checks: its numbers only
+1/4 scale, four subjects at 1/8 scale, small kernel tables) for tests and smoke checks: its numbers only
 show that the pipeline runs end to end.
 """
 from __future__ import annotations
@@ -17,6 +17,7 @@ from typing import Any, Callable
 import numpy as np
 
 from render.io import write_json
+from scenes import KernelSettings
 from render.provenance import code_version
 
 from . import figures
@@ -50,9 +51,10 @@ def full_settings() -> Settings:
 
 def quick_settings() -> Settings:
     """A tiny run for tests (see the module docstring)."""
-    paper1 = Paper1Settings(scenes=("fernandez2017-hand-dorsum",), swir_scale=0.25, swir_spp=4, tof_spp=4,
+    small = KernelSettings(kernel_photons=100_000, profile_photons_per_bin=2_000)
+    paper1 = Paper1Settings(scenes=("fernandez2017-hand-dorsum",), swir_scale=0.25, kernel=small,
                             registration_pairs=30, control_points_per_scene=5)
-    paper2 = Paper2Settings(scale=0.125, spp=4, population=PopulationSpec(size=4))
+    paper2 = Paper2Settings(scale=0.125, kernel=small, population=PopulationSpec(size=4))
     return Settings(paper1, paper2, frame_subjects=(0, 1), quick=True)
 
 

@@ -1,15 +1,22 @@
-"""Paper 2's "vein detected" and "path length of detected veins" from rendered vein shadows: a
-known-location observer scored in 1 cm steps along each vein's true centreline.
+"""Paper 2's "vein detected" and "path length of detected veins", scored in 1 cm steps along each
+vein's true centreline, two ways.
 
 Chen et al. 2013 counted, per subject, which of the basilic, cephalic and median cubital veins were
 segmented, and the path length of the segmented veins normalised by the forearm length (the
-phlebotomist marked veins in 1 cm steps). A segmentation chain run on our renders would measure
-the renderer's Monte Carlo noise, not the veins (see `results/papers/README.md`), so detection is
-decided from two rendered quantities per vein:
+phlebotomist marked veins in 1 cm steps).
+
+**Segmented** (`segmented_path_mm`, the paper's way): the paper's own segmentation chain
+(`detectors` `chen2013`) runs on the exposed frame; a 1 cm segment of a vein is segmented when at
+least `min_fraction` of its visible centreline samples lie within `tolerance_mm` of the chain's
+centreline. The same scoring on the frame of the vein-free twin (same sensor noise) gives the
+chance level: what the chain "finds" on those lines when no vein is there.
+
+**Observer** (`score_veins`): a known-location observer decided from two rendered quantities per
+vein:
 
 - its *shadow* δ = 1 − Σ R / Σ T over the pixels whose ray meets the vein (`render.truth` vein ids)
-  inside the scoring ROI, R and T the renders with and without veins from the same random numbers
-  (`twin_render`), with its Monte Carlo standard error from the per-pixel ratios;
+  inside the scoring ROI, R and T the renders with and without veins from the same kernel tables
+  (`twin_render`), with its Monte Carlo standard error from the spread over the tables' batches;
 - per 1 cm segment of its centreline, the sensor's temporal noise at the device's full resolution:
   the segment's vein area (length × diameter) holds N = area / footprint² device pixels with the
   segment's mean signal e photo-electrons each (from the exposed frame), σ² = e + dark + read² +
@@ -27,11 +34,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from scipy import ndimage
+
 from render.sensors import EmvaParameters
 from render.truth import CameraTruth, calibration, project_points
 from scenes import Camera, Scene
 
-__all__ = ["DetectionRule", "VeinScore", "resample_polyline", "vein_shadow", "segment_noise", "score_veins"]
+__all__ = ["DetectionRule", "SegmentationRule", "VeinScore", "resample_polyline", "vein_shadow", "segment_noise",
+           "score_veins", "segmented_path_mm"]
 
 
 @dataclass(frozen=True)
@@ -54,6 +64,20 @@ class DetectionRule:
             raise ValueError(f"rose_k: must be in [0, 20], got {self.rose_k}")
         if not 0 <= self.mc_sigmas <= 10:
             raise ValueError(f"mc_sigmas: must be in [0, 10], got {self.mc_sigmas}")
+
+
+@dataclass(frozen=True)
+class SegmentationRule:
+    """When a 1 cm segment counts as segmented (module docstring): mm on the skin, a fraction."""
+
+    tolerance_mm: float = 3.0
+    min_fraction: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not 0 < self.tolerance_mm <= 50:
+            raise ValueError(f"tolerance_mm: must be in (0, 50] mm, got {self.tolerance_mm}")
+        if not 0 < self.min_fraction <= 1:
+            raise ValueError(f"min_fraction: must be in (0, 1], got {self.min_fraction}")
 
 
 @dataclass(frozen=True)
@@ -88,16 +112,19 @@ def resample_polyline(points_mm: np.ndarray, step_mm: float) -> tuple[np.ndarray
 
 
 def vein_shadow(with_veins: np.ndarray, without_veins: np.ndarray, footprint: np.ndarray) -> tuple[float, float]:
-    """δ = 1 − Σ R / Σ T over the `footprint` pixels, and its standard error from the per-pixel
-    ratios R/T (NaN, NaN without footprint pixels)."""
-    r, t = np.asarray(with_veins, float)[footprint], np.asarray(without_veins, float)[footprint]
-    ok = t > 0
+    """δ = 1 − Σ R / Σ T over the `footprint` pixels, and its standard error from the spread of δ
+    over the render's passes when R and T are (passes, H, W) stacks (their means give δ), else NaN;
+    (NaN, NaN) without footprint pixels."""
+    r, t = np.asarray(with_veins, float), np.asarray(without_veins, float)
+    if r.ndim == 2:
+        r, t = r[None], t[None]
+    r, t = r[:, footprint], t[:, footprint]
+    ok = t.mean(axis=0) > 0
     if not ok.any():
         return float("nan"), float("nan")
-    r, t = r[ok], t[ok]
-    ratio = r / t
-    se = float(np.std(ratio, ddof=1) / np.sqrt(len(ratio))) if len(ratio) > 1 else float("nan")
-    return float(1.0 - r.sum() / t.sum()), se
+    per_pass = 1.0 - r[:, ok].sum(axis=1) / t[:, ok].sum(axis=1)
+    se = float(np.std(per_pass, ddof=1) / np.sqrt(len(per_pass))) if len(per_pass) > 1 else float("nan")
+    return float(1.0 - r[:, ok].mean(axis=0).sum() / t[:, ok].mean(axis=0).sum()), se
 
 
 def segment_noise(electrons: np.ndarray, exposure_s: float, emva: EmvaParameters, device_pixels: np.ndarray) -> np.ndarray:
@@ -120,12 +147,7 @@ def score_veins(scene: Scene, camera: Camera, truth: CameraTruth, with_veins: np
     scores = []
     for index, tube in enumerate(scene.geometry().veins):
         shadow, shadow_se = vein_shadow(with_veins, without_veins, (truth.vein_id == index + 1) & roi)
-        samples, weight = resample_polyline(tube.points_mm, rule.step_mm)
-        uv = np.rint(project_points(samples, calib)).astype(int)
-        inside = (uv[:, 0] >= 0) & (uv[:, 0] < shape[1]) & (uv[:, 1] >= 0) & (uv[:, 1] < shape[0])
-        visible = np.zeros(len(samples), bool)
-        visible[inside] = roi[uv[inside, 1], uv[inside, 0]]
-        segment = (np.cumsum(weight) // rule.segment_mm).astype(int)
+        uv, weight, visible, segment = _vein_segments(tube.points_mm, calib, roi, rule.step_mm, rule.segment_mm)
         detected_mm, best = 0.0, float("inf")
         for j in np.unique(segment[visible]):
             members = visible & (segment == j)
@@ -139,3 +161,43 @@ def score_veins(scene: Scene, camera: Camera, truth: CameraTruth, with_veins: np
         scores.append(VeinScore(tube.name, float(weight[visible].sum()), detected_mm, shadow, shadow_se,
                                 best if np.isfinite(best) else float("nan")))
     return scores
+
+
+def _vein_segments(points_mm: np.ndarray, calib: dict, roi: np.ndarray, step_mm: float, segment_mm: float
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A vein's centreline resampled every `step_mm`: the samples' pixels (N×2, u v), the length
+    each stands for (mm), whether the camera sees it inside `roi`, and its `segment_mm` segment."""
+    samples, weight = resample_polyline(points_mm, step_mm)
+    uv = np.rint(project_points(samples, calib)).astype(int)
+    shape = roi.shape
+    inside = (uv[:, 0] >= 0) & (uv[:, 0] < shape[1]) & (uv[:, 1] >= 0) & (uv[:, 1] < shape[0])
+    visible = np.zeros(len(samples), bool)
+    visible[inside] = roi[uv[inside, 1], uv[inside, 0]]
+    return uv, weight, visible, (np.cumsum(weight) // segment_mm).astype(int)
+
+
+def segmented_path_mm(scene: Scene, camera: Camera, centreline: np.ndarray, roi: np.ndarray, mm_per_px: float,
+                      rule: SegmentationRule = SegmentationRule(), step_mm: float = 1.0,
+                      segment_mm: float = 10.0) -> dict[str, float]:
+    """Per vein of `scene`, the length (mm) of its 1 cm segments that the segmentation's
+    `centreline` (H×W bool) covers (module docstring); `mm_per_px` is one pixel on the skin."""
+    centreline = np.asarray(centreline, bool)
+    if centreline.shape != roi.shape:
+        raise ValueError(f"centreline: must be a {roi.shape[0]}x{roi.shape[1]} mask, got {centreline.shape}")
+    if not mm_per_px > 0:
+        raise ValueError(f"mm_per_px: must be > 0 mm, got {mm_per_px}")
+    distance_px = ndimage.distance_transform_edt(~centreline) if centreline.any() else np.full(roi.shape, np.inf)
+    near = distance_px * mm_per_px <= rule.tolerance_mm
+    calib = calibration(camera)
+    out = {}
+    for tube in scene.geometry().veins:
+        uv, weight, visible, segment = _vein_segments(tube.points_mm, calib, roi, step_mm, segment_mm)
+        covered = np.zeros(len(weight), bool)
+        covered[visible] = near[uv[visible, 1], uv[visible, 0]]
+        length = 0.0
+        for j in np.unique(segment[visible]):
+            members = visible & (segment == j)
+            if covered[members].mean() >= rule.min_fraction:
+                length += float(weight[members].sum())
+        out[tube.name] = length
+    return out

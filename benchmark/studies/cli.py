@@ -39,8 +39,13 @@ def _detector_params(items: list[str]) -> dict[str, Any]:
     return params
 
 
-def _common(parser: argparse.ArgumentParser, spp: int) -> None:
-    parser.add_argument("--spp", type=int, default=spp, help=f"samples per pixel (default {spp})")
+def _common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--estimator", choices=("kernel", "reference"), default="kernel",
+                        help="image estimator (default kernel: Monte Carlo tables of the skin; reference: the "
+                             "brute-force walk)")
+    parser.add_argument("--spp", type=int, default=None,
+                        help="samples per pixel (default: the estimator's: 4 sub-pixel samples for the kernel, "
+                             "64 paths for the reference walk)")
     parser.add_argument("--detector", default="chen2013", help="vein detector for F1 (default chen2013, lengths "
                         "scaled to the study camera)")
     parser.add_argument("--detector-param", action="append", default=[], metavar="KEY=VALUE",
@@ -72,7 +77,7 @@ def register(subparsers) -> None:
                        help="sensor file name, or auto: per band the shipped camera with the higher QE (default)")
     sweep.add_argument("--exposure", type=_exposure, default=None, metavar="S|auto",
                        help="exposure in seconds, or auto (default): 50 %% full well at the 99th percentile")
-    _common(sweep, spp=64)
+    _common(sweep)
     sweep.set_defaults(func=_run_sweep)
 
     taguchi = commands.add_parser(
@@ -84,7 +89,7 @@ def register(subparsers) -> None:
     taguchi.add_argument("--analysis", action="append", default=None, metavar="RESPONSE:KIND",
                          help="response (snr, ic, f1, gamma) and SN kind (nominal, larger, smaller); repeatable "
                               f"(default: {', '.join(_DEFAULT_ANALYSES)})")
-    _common(taguchi, spp=64)
+    _common(taguchi)
     taguchi.set_defaults(func=_run_taguchi)
 
 
@@ -92,14 +97,14 @@ def _meta(args: argparse.Namespace, rig, detector) -> dict[str, Any]:
     from render.provenance import code_version
 
     return {"command": "veinbench " + " ".join(sys.argv[1:]), "code_version": code_version(), "seed": args.seed,
-            "rig": dataclasses.asdict(rig), "detector": {"name": detector.name, "params": detector.params_dict()},
+            "rig": rig.record(), "detector": {"name": detector.name, "params": detector.params_dict()},
             "units": {"radiance": "W m^-2 sr^-1", "electrons": "e- per pixel per exposure", "exposure_s": "s",
                       "seconds": "wall-clock s"}}
 
 
 def _headline(fixed: dict[str, float], rig) -> str:
     parts = [f"{p.name} {fixed[p.field]:g} {p.unit}".rstrip() for p in PARAMETERS.values() if p.field in fixed]
-    return f"{rig.site} site, {rig.spp} spp: " + ", ".join(parts)
+    return f"{rig.site} site, {rig.estimator} estimator: " + ", ".join(parts)
 
 
 def _run_sweep(args: argparse.Namespace) -> int:
@@ -111,7 +116,7 @@ def _run_sweep(args: argparse.Namespace) -> int:
 
     swept = parse_params(args.param)
     rig = StudyRig(site=args.site, reference=args.reference, sensor=args.sensor, exposure_s=args.exposure,
-                   spp=args.spp)
+                   estimator=args.estimator, spp=args.spp)
     detector = study_detector(rig, args.detector, _detector_params(args.detector_param))
     settings = grid(swept)
     x_field = next(iter(swept))
@@ -148,14 +153,14 @@ def _run_taguchi(args: argparse.Namespace) -> int:
     from .taguchi_report import analyse, design_table, parse_analysis, write_taguchi
 
     analyses_wanted = [parse_analysis(a) for a in (args.analysis or _DEFAULT_ANALYSES)]
-    rig = dataclasses.replace(TAGUCHI_RIG, spp=args.spp)
+    rig = dataclasses.replace(TAGUCHI_RIG, estimator=args.estimator, spp=args.spp)
     detector = study_detector(rig, args.detector, _detector_params(args.detector_param))
     points = design(rig)
     measurements = run_settings([p.setting for p in points], rig, detector, args.seed, progress=not args.quiet)
     table = design_table(points, measurements)
     analyses = [analyse(table, response, kind) for response, kind in analyses_wanted]
     description = (f"Forearm (radius {rig.forearm_radius_mm:g} mm), {rig.sensor} camera at {rig.exposure_s * 1e3:g} ms, "
-                   f"{rig.width_px}x{rig.height_px} px of {rig.pixel_mm:g} mm, {rig.spp} spp, detector "
+                   f"{rig.width_px}x{rig.height_px} px of {rig.pixel_mm:g} mm, {rig.estimator} estimator, detector "
                    f"{detector.name}, seed {args.seed}.")
     paths = write_taguchi(args.out, table, analyses, {**_meta(args, rig, detector), "description": description,
                                                      "assumptions": _TAGUCHI_ASSUMPTIONS})

@@ -10,10 +10,12 @@ Definitions (one image, vein pixels V from the geometric truth mask):
   limb, light from the side). With B, any shading of the skin between the vein and B adds to IC:
   on the study's flat patch the LED bars leave IC = 0.007 on a vein-free render (measured, see the
   tests), the floor of that estimator.
-- IC = |Iv - Ib| / (Iv + Ib) (0 when no light reaches the camera); its standard error by first-order
-  propagation, se = 2 sqrt((Ib se_v)^2 + (Iv se_b)^2) / (Iv + Ib)^2, from the per-pixel standard
-  errors of the render (`BandImage.stderr`) taken as independent (for a twin, which shares random
-  numbers, this overstates the error).
+- IC = |Iv - Ib| / (Iv + Ib) (0 when no light reaches the camera). Its standard error: with the
+  render's independent passes (`BandImage.passes`), the spread of the IC computed per pass over
+  sqrt(passes) (`pass_contrast_se`), which holds when the pixels of a pass are correlated (with the
+  kernel estimator they share its tables) and keeps the twin's correlation with the image; else by
+  first-order propagation, se = 2 sqrt((Ib se_v)^2 + (Iv se_b)^2) / (Iv + Ib)^2, from the per-pixel
+  standard errors taken as independent.
 - SNR = (Ib - Iv) / sigma in photo-electrons of one exposure, with Ib, Iv as above on the noise-free
   electrons (clipped at the full well) and sigma the EMVA 1288 temporal noise of one background
   pixel: sigma^2 = Ib + mu_dark t + sigma_read^2 + sigma_q^2 / (K g)^2, sigma_q^2 = 1/12 DN^2
@@ -30,7 +32,7 @@ from scipy import ndimage
 from render.sensors import EmvaParameters
 from render.sensors.emva import QUANTISATION_VARIANCE_DN2
 
-__all__ = ["VeinContrast", "background_mask", "masked_mean", "vein_contrast", "temporal_noise_e", "ElectronSnr",
+__all__ = ["VeinContrast", "background_mask", "masked_mean", "vein_contrast", "pass_contrast_se", "temporal_noise_e", "ElectronSnr",
            "electron_snr", "CLEARANCE_RADII"]
 
 #: Background pixels lie at least this many vein radii from the vein axis.
@@ -119,3 +121,19 @@ def electron_snr(vein_e: float, background_e: float, emva: EmvaParameters, expos
     the full well)."""
     sigma = temporal_noise_e(background_e, emva, exposure_s, gain)
     return ElectronSnr((background_e - vein_e) / sigma, background_e, vein_e, sigma)
+
+
+def pass_contrast_se(vein_passes: np.ndarray | None, vein_mask: np.ndarray, reference_passes: np.ndarray | None,
+                     reference_mask: np.ndarray) -> float:
+    """Standard error of IC from n independent passes (n, H, W) of the image (averaged over
+    `vein_mask`) and of the reference image (over `reference_mask`; the same array for the
+    background reference): std over passes of the per-pass IC / sqrt(n). NaN without passes."""
+    if vein_passes is None or reference_passes is None:
+        return float("nan")
+    if len(vein_passes) != len(reference_passes) or len(vein_passes) < 2:
+        raise ValueError(f"passes: need >= 2 paired passes, got {len(vein_passes)} and {len(reference_passes)}")
+    iv = np.asarray(vein_passes, float)[:, vein_mask].mean(axis=1)
+    ib = np.asarray(reference_passes, float)[:, reference_mask].mean(axis=1)
+    total = iv + ib
+    ic = np.divide(np.abs(iv - ib), total, out=np.zeros_like(total), where=total > 0)
+    return float(ic.std(ddof=1) / math.sqrt(len(ic)))

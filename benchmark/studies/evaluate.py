@@ -1,10 +1,13 @@
 """One study setting -> one `Measurement`: render the band, expose it, detect the vein, score it.
 
-Per setting: the study scene (`study_scene`) is rendered in its band (`render.image.CameraRenderer`,
-the rig's spp and similarity mode); the geometric truth (`render.truth.camera_truth`) gives the vein
+Per setting: the study scene (`study_scene`) is rendered in its band by the rig's image estimator
+(`render.estimators`; the kernel's twin without the vein comes from the same tables) with its spp
+and similarity mode; the geometric truth (`render.truth.camera_truth`) gives the vein
 mask, the skin ROI and the 1 px vein centreline; the frame is exposed through the camera's sensor
 model (`render.capture.camera_sensor`, EMVA 1288, bandpass centred on the band); IC and SNR follow
-`benchmark.studies.contrast`; the detector runs on the exposed frame and is scored inside the ROI
+`benchmark.studies.contrast`, the IC's standard error from its spread over the render's independent
+passes (`BandImage.passes`: the pixels of one pass are correlated, so per-pixel errors do not add
+up as independent ones); the detector runs on the exposed frame and is scored inside the ROI
 with `benchmark.metrics.image_metrics`: F1 against the vein mask and gamma, the fraction of the true
 centreline within `CENTRELINE_TOLERANCE_PX` of the detected one (paper 2's "path length of detected
 veins" per unit length of vein in view).
@@ -25,11 +28,13 @@ import detectors
 from benchmark.metrics import image_metrics
 from detectors.registry import Detector
 from render.capture import camera_sensor, scene_led_spectrum
-from render.image import CameraRenderer
+from render.estimators import camera_renderer
+from render.image import BandImage
+from render.kernel_image import KernelRenderer
 from render.sensors import EmvaParameters
 from render.truth import camera_truth
 
-from .contrast import background_mask, electron_snr, masked_mean, vein_contrast
+from .contrast import background_mask, electron_snr, masked_mean, pass_contrast_se, vein_contrast
 from .parameters import StudySetting
 from .study_scene import StudyRig, choose_sensor, study_scene, without_veins
 
@@ -115,19 +120,14 @@ def evaluate(setting: StudySetting, rig: StudyRig, detector: Detector, seed: np.
     scene = study_scene(setting, rig, choose_sensor(setting.band_nm, rig.sensor))
     camera = scene.cameras[0]
     render_seed, noise_seed = (int(s.generate_state(1)[0]) for s in seed.spawn(2))
-    image = CameraRenderer(scene, camera).render_band(setting.band_nm, spp=rig.spp, seed=render_seed)
-    twin = None
-    if rig.reference == "twin":
-        bare = without_veins(scene)
-        twin = CameraRenderer(bare, bare.cameras[0]).render_band(setting.band_nm, spp=rig.spp, seed=render_seed)
+    image, twin = _render(scene, rig, setting.band_nm, render_seed)
     truth = camera_truth(scene, camera)
     vein = (truth.vein_id > 0) & truth.roi
     background = background_mask(vein, truth.roi, setting.radius_mm / rig.pixel_mm)
-    if twin is None:
-        reference = masked_mean(image.radiance, image.stderr, background)
-    else:
-        reference = masked_mean(twin.radiance, twin.stderr, vein)
-    contrast = vein_contrast(masked_mean(image.radiance, image.stderr, vein), reference)
+    reference_image, reference_mask = (image, background) if twin is None else (twin, vein)
+    contrast = vein_contrast(masked_mean(image.radiance, image.stderr, vein),
+                             masked_mean(reference_image.radiance, reference_image.stderr, reference_mask))
+    ic_se = pass_contrast_se(image.passes, vein, reference_image.passes, reference_mask)
 
     sensor = camera_sensor(scene, camera)
     spectrum = scene_led_spectrum(scene)
@@ -149,8 +149,21 @@ def evaluate(setting: StudySetting, rig: StudyRig, detector: Detector, seed: np.
     scores = image_metrics(found.mask, vein, truth.roi, pred_centreline=found.centreline,
                            truth_centreline=truth.centreline_masks["vein"], tolerance_px=CENTRELINE_TOLERANCE_PX)
     return Measurement(
-        setting=setting, sensor=camera.sensor, exposure_s=float(exposure), ic=contrast.ic, ic_se=contrast.ic_se,
+        setting=setting, sensor=camera.sensor, exposure_s=float(exposure), ic=contrast.ic, ic_se=ic_se,
         vein_radiance=contrast.vein_mean, background_radiance=contrast.background_mean, vein_e=snr.vein_e,
         background_e=snr.background_e, noise_e=snr.noise_e, snr=snr.snr, f1=scores["f1"],
         gamma=scores["centreline_recall"], saturated_fraction=float(frame.metadata["saturated_fraction"]),
-        spp=rig.spp, seconds=time.perf_counter() - start)
+        spp=int(image.stats["spp"]), seconds=time.perf_counter() - start)
+
+
+def _render(scene, rig: StudyRig, band_nm: float, seed: int) -> tuple[BandImage, BandImage | None]:
+    """The band with the vein and, for the `twin` reference, without it (same seed; with the kernel
+    estimator from the same tables)."""
+    renderer = camera_renderer(scene, scene.cameras[0])
+    if rig.reference != "twin":
+        return renderer.render_band(band_nm, seed=seed), None
+    if isinstance(renderer, KernelRenderer):
+        return renderer.render_twin(band_nm, seed=seed)
+    bare = without_veins(scene)
+    return (renderer.render_band(band_nm, seed=seed),
+            camera_renderer(bare, bare.cameras[0]).render_band(band_nm, seed=seed))

@@ -25,14 +25,20 @@ import numpy as np
 
 import scenes
 from render.sensors import StereoPair, load_sensor
+from scenes.settings import KernelSettings
 
 from .parameters import StudySetting
 
-__all__ = ["StudyRig", "study_scene", "without_veins", "choose_sensor", "sensor_qe", "AUTO_SENSORS", "INGAAS_PROBE_NM"]
+__all__ = ["StudyRig", "STUDY_KERNEL", "study_scene", "without_veins", "choose_sensor", "sensor_qe", "AUTO_SENSORS", "INGAAS_PROBE_NM"]
 
 #: Shipped camera models `choose_sensor` picks from: paper 2's silicon NIR camera and paper 1's
 #: InGaAs SWIR camera.
 AUTO_SENSORS = ("firefly_mv_stereo", "goldeye_p032")
+#: The kernel estimator's table budgets for studies: the IC's error comes from the vein's shadow
+#: profile (measured at 940 and 1700 nm, Fitzpatrick VI: 8,000 photons per bin give IC ± 0.0014 and
+#: ± 0.0032, 32,000 give ± 0.0008 and ± 0.0014; 4x the kernel photons change neither), so twice
+#: the default profile budget and a fifth of the default kernel photons.
+STUDY_KERNEL = KernelSettings(kernel_photons=400_000, profile_photons_per_bin=32_000)
 #: A camera that responds here (beyond silicon's ~1100 nm cut-off) is labelled `swir`, else `nir`.
 INGAAS_PROBE_NM = 1300.0
 
@@ -44,7 +50,12 @@ class StudyRig:
     `sensor`: a shipped sensor name, or `auto` (per band, the one of `AUTO_SENSORS` with the higher
     quantum efficiency). `exposure_s`: seconds, or None for auto-exposure (see `evaluate`).
     `reference`: how the contrast's background Ib is found (`benchmark.studies.contrast`): the mean of
-    the skin 3 vein radii away, or a `twin` render without the vein (twice the render time)."""
+    the skin 3 vein radii away, or a `twin` render without the vein (with the kernel estimator
+    from the same tables, so it costs little). `estimator`: the image estimator
+    (`render.estimators`); `spp`: its samples per pixel (None: the estimator's default, the scene's
+    64 paths for the reference walk, `kernel.sub_samples` for the kernel); `kernel`: the kernel's
+    table budgets (`STUDY_KERNEL`: IC standard errors <= 0.002 from 470 to 1700 nm, measured in
+    results/studies/ic_errors.md)."""
 
     site: Literal["planar", "forearm"] = "planar"
     reference: Literal["background", "twin"] = "background"
@@ -63,7 +74,9 @@ class StudyRig:
     leds_per_bar: int = 6
     bar_length_mm: float = 25.0
     dermis_mm: float = 0.9
-    spp: int = 64
+    estimator: Literal["kernel", "reference"] = "kernel"
+    spp: int | None = None
+    kernel: KernelSettings = STUDY_KERNEL
     similarity: bool = True
 
     def __post_init__(self) -> None:
@@ -71,14 +84,23 @@ class StudyRig:
             raise ValueError(f"site: must be 'planar' or 'forearm', got {self.site!r}")
         if self.reference not in ("background", "twin"):
             raise ValueError(f"reference: must be 'background' or 'twin', got {self.reference!r}")
-        if not (isinstance(self.spp, int) and 2 <= self.spp <= 1 << 20):
-            raise ValueError(f"spp: must be an integer in [2, {1 << 20}], got {self.spp!r}")
+        if self.estimator not in ("kernel", "reference"):
+            raise ValueError(f"estimator: must be 'kernel' or 'reference', got {self.estimator!r}")
+        low = 1 if self.estimator == "kernel" else 2
+        if self.spp is not None and not (isinstance(self.spp, int) and low <= self.spp <= 1 << 20):
+            raise ValueError(f"spp: must be None or an integer in [{low}, {1 << 20}] for the {self.estimator} "
+                             f"estimator, got {self.spp!r}")
         if self.exposure_s is not None and not 0 < self.exposure_s <= 10:
             raise ValueError(f"exposure_s: must be in (0, 10] s or None (auto), got {self.exposure_s!r}")
         if not 0 < self.pixel_mm <= 10:
             raise ValueError(f"pixel_mm: must be in (0, 10] mm, got {self.pixel_mm!r}")
         if self.sensor != "auto":
             _imaging_sensor(self.sensor)
+
+    def record(self) -> dict:
+        """JSON-ready fields (the kernel budgets as a dict)."""
+        fields = {name: getattr(self, name) for name in self.__dataclass_fields__}
+        return {**fields, "kernel": self.kernel.model_dump()}
 
 
 @lru_cache(maxsize=None)
@@ -155,12 +177,26 @@ def study_scene(setting: StudySetting, rig: StudyRig = StudyRig(), sensor: str |
         "veins": [{"name": "vein", "points": [[0.0, -end, setting.depth_mm], [0.0, end, setting.depth_mm]],
                    "radius_mm": setting.radius_mm}],
         "leds": _bars(setting, rig), "cameras": [camera],
-        "render": {"bands_nm": [setting.band_nm], "spp": rig.spp, "interface": "fast", "similarity": rig.similarity},
+        "render": _render_settings(setting, rig),
     }
     try:
         return scenes.Scene.from_data(data)
     except ValueError as err:
         raise ValueError(f"setting {setting.record()}: {err}") from None
+
+
+def _render_settings(setting: StudySetting, rig: StudyRig) -> dict:
+    """The scene's render block: the rig's estimator, with `spp` as the kernel's sub-pixel samples
+    or the reference's paths per pixel."""
+    kernel = rig.kernel.model_dump()
+    render = {"bands_nm": [setting.band_nm], "estimator": rig.estimator, "kernel": kernel, "interface": "fast",
+              "similarity": rig.similarity}
+    if rig.spp is not None:
+        if rig.estimator == "kernel":
+            kernel["sub_samples"] = rig.spp
+        else:
+            render["spp"] = rig.spp
+    return render
 
 
 def without_veins(scene: scenes.Scene) -> scenes.Scene:

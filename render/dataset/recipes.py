@@ -27,13 +27,13 @@ class Recipe:
 
 
 RECIPES = {
-    # 96 x 80 px (the preset's 160 x 128 field of view at 0.6x) at 256 spp with the similarity
-    # relation: 6-7 % Monte Carlo noise per pixel at 940/1050 nm and ~12 % at 1550 nm (measured from
-    # neighbouring-pixel differences), against 0-2.5 % local vein contrast: a hard set. The full
-    # 160 x 128 px takes 2.4x as long (207.7 s for 12 samples on 2 workers) and lifts the best F1 only
-    # from 0.33 to 0.38, so the smaller frame is kept.
+    # 96 x 80 px (the preset's 160 x 128 field of view at 0.6x), the CI smoke set: the kernel
+    # estimator with its default tables and the similarity relation (render noise ~0.1-0.3 % per
+    # pixel, below the sensor's shot noise), so the frames hold the veins' 0-2.5 % local contrast
+    # and the sensor's noise, not the renderer's.
     "bench-small": Recipe(vary="fitzpatrick=I..VI,bmi=22..35,band=940|1050|1300|1550", samples=12,
-                          overrides={"render.spp": 256, "render.similarity": True, "cameras[0].exposure_s": 1.5e-5,
+                          overrides={"render.estimator": "kernel", "render.similarity": True,
+                                     "cameras[0].exposure_s": 1.5e-5,
                                      "cameras[0].width_px": 96, "cameras[0].height_px": 80,
                                      "cameras[0].fx": 360.0, "cameras[0].fy": 360.0,
                                      "cameras[0].cx": 47.5, "cameras[0].cy": 39.5}),

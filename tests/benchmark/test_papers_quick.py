@@ -7,9 +7,11 @@ import pytest
 
 from benchmark.papers.paper1 import Paper1Settings, paper1_scene
 from benchmark.papers.reproduce import quick_settings, reproduce
-from benchmark.papers.twin_render import render_twin, smooth_in_roi
+from benchmark.papers.twin_render import render_twin
+from benchmark.papers.vein_detection import vein_shadow
 from render.camera_views import scaled_camera
 from render.truth import camera_truth
+from scenes import KernelSettings
 
 FIGURES = ("paper1_segmentations", "paper1_position_errors", "paper2_detection", "paper2_trends", "paper2_groups",
            "paper2_shadows", "paper2_threshold", "paper2_frames")
@@ -21,32 +23,33 @@ def quick(tmp_path_factory):
     return out, reproduce(out, quick_settings(), log=lambda message: None)
 
 
-def test_twin_shares_every_path_that_misses_the_veins():
-    """Same seed with and without veins: pixels whose light never met a vein are bit-identical, the
-    vein pixels are darker, and the estimate is the product of the two smoothed factors."""
-    scene = paper1_scene("fernandez2017-hand-dorsum", Paper1Settings())
+def test_twin_differs_from_the_frame_only_within_reach_of_the_veins():
+    """The vein-free twin comes from the same kernel tables: skin farther from every vein than the
+    shadow profiles reach (radius + 16 mm on the skin) is identical in both images, and the vein
+    pixels are darker by more than 3 standard errors of the spread over the tables' batches."""
+    settings = Paper1Settings(kernel=KernelSettings(kernel_photons=50_000, profile_photons_per_bin=2_000))
+    scene = paper1_scene("fernandez2017-hand-dorsum", settings)
     camera = scaled_camera(next(c for c in scene.cameras if c.kind == "swir"), 0.25)
     truth = camera_truth(scene, camera)
-    twin = render_twin(scene, camera, truth, 940.0, spp=16, seed=9)
-    skin = truth.roi
-    same = twin.with_veins[skin] == twin.without_veins[skin]
-    assert same.mean() > 0.3, same.mean()
-    vein = (truth.vein_id > 0) & skin
-    ratio = twin.with_veins[vein] / twin.without_veins[vein]
-    assert ratio.mean() < 1 - 3 * ratio.std(ddof=1) / np.sqrt(ratio.size)
-    np.testing.assert_allclose(twin.radiance[skin], (twin.background * twin.attenuation)[skin], rtol=1e-12)
-    assert np.all(twin.attenuation[~skin] == 1.0)
+    twin = render_twin(scene, camera, 940.0, seed=9)
+    reach = max(v.radius_mm for v in scene.veins) + scene.render.kernel.profile_reach_mm
+    far = truth.roi & (_distance_to_veins_mm(scene, truth) > reach + 1.0)
+    assert far.sum() > 20
+    np.testing.assert_array_equal(twin.with_veins[far], twin.without_veins[far])
+    vein = (truth.vein_id > 0) & truth.roi
+    shadow, se = vein_shadow(twin.with_passes, twin.without_passes, vein)
+    assert shadow > 3 * se > 0, (shadow, se)
 
 
-def test_smoothing_inside_the_roi_ignores_what_lies_outside():
-    roi = np.zeros((20, 30), bool)
-    roi[4:16, 5:25] = True
-    image = np.where(roi, 2.5, 1000.0)
-    smoothed = smooth_in_roi(image, roi, 3.0)
-    np.testing.assert_allclose(smoothed[roi], 2.5, rtol=1e-12)
-    assert np.all(smoothed[~roi] == 1000.0)
-    with pytest.raises(ValueError, match="sigma_px"):
-        smooth_in_roi(image, roi, -1.0)
+def _distance_to_veins_mm(scene, truth) -> np.ndarray:
+    """Lateral distance (mm, in x-y) from each pixel's skin point to the nearest vein centreline sample."""
+    skin = truth.surface_point_mm[..., :2]
+    dense = [np.linspace(a, b, 50) for tube in scene.geometry().veins for a, b in zip(tube.points_mm[:-1], tube.points_mm[1:])]
+    points = np.concatenate(dense)[:, :2]
+    distance = np.full(skin.shape[:2], np.inf)
+    for p in points:
+        distance = np.minimum(distance, np.linalg.norm(skin - p, axis=-1))
+    return np.where(truth.roi, distance, 0.0)
 
 
 def test_nir_detects_more_veins_than_visible_on_the_same_subjects(quick):
@@ -54,7 +57,7 @@ def test_nir_detects_more_veins_than_visible_on_the_same_subjects(quick):
     cast no shadow and none is detected; at 940 nm the shallow ones are."""
     _, docs = quick
     subjects = docs["paper2"]["subjects"]
-    detected = {band: sum(v["detected_mm"] > 0 for r in subjects for v in r["bands"][band]["veins"].values())
+    detected = {band: sum(v["observer_mm"] > 0 for r in subjects for v in r["bands"][band]["veins"].values())
                 for band in ("940", "470")}
     assert detected["940"] > detected["470"] == 0, detected
     gain, variance = [], []

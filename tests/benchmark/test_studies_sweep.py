@@ -6,10 +6,13 @@ import csv
 import json
 import math
 
+import numpy as np
+
 from benchmark.studies import cli
 from benchmark.studies.contrast import background_mask, masked_mean, vein_contrast
 from benchmark.studies.parameters import StudySetting
-from benchmark.studies.study_scene import StudyRig, study_scene, without_veins
+from benchmark.studies.evaluate import evaluate, study_detector
+from benchmark.studies.study_scene import STUDY_KERNEL, StudyRig, study_scene, without_veins
 from render.image import CameraRenderer
 from render.sensors import load_sensor
 from render.truth import camera_truth
@@ -24,7 +27,7 @@ def test_band_sweep_orders_contrast_and_names_the_best_band(tmp_path):
     parser = argparse.ArgumentParser(prog="veinbench")
     cli.register(parser.add_subparsers(dest="command"))
     args = parser.parse_args(["study", "sweep", "--param", "band=470,940,1300", "--param", "fitzpatrick=2",
-                              "--param", "depth=2", "--spp", "64", "--out", str(tmp_path), "--quiet"])
+                              "--param", "depth=2", "--out", str(tmp_path), "--quiet"])
     assert args.func(args) == 0
     data = json.loads((tmp_path / "sweep.json").read_text())
     rows = {row["band_nm"]: row for row in data["rows"]}
@@ -65,3 +68,22 @@ def test_background_estimator_floor_and_agreement_with_the_twin_reference():
     against_skin = vein_contrast(iv, masked_mean(with_vein.radiance, with_vein.stderr, background))
     assert against_twin.ic > K_SIGMA * against_twin.ic_se, against_twin
     assert abs(against_twin.ic - against_skin.ic) < 0.012 + K_SIGMA * math.hypot(against_twin.ic_se, against_skin.ic_se)
+
+
+def test_ic_standard_error_from_passes_matches_the_spread_over_seeds():
+    """The kernel estimator's pixels share its tables, so the IC's error is not that of independent
+    pixels: the per-pass spread (`pass_contrast_se`) must predict the scatter of IC over independent
+    render seeds. Six seeds at a small budget, 940 nm, vein 2 mm deep, twin and background
+    references; the ratio's 95 % range for 6 seeds (chi-square, 5 dof) with the per-render se
+    itself from 8 batches is about [0.5, 1.6]. Guards against propagating per-pixel errors as
+    independent, which understates the error here by ~5x."""
+    budget = STUDY_KERNEL.model_copy(update={"kernel_photons": 50_000, "profile_photons_per_bin": 2_000})
+    for reference in ("twin", "background"):
+        rig = StudyRig(reference=reference, kernel=budget, width_px=48, height_px=16)
+        detector = study_detector(rig)
+        runs = [evaluate(StudySetting(band_nm=940.0, depth_mm=2.0), rig, detector, np.random.SeedSequence(seed))
+                for seed in range(8)]
+        spread = np.std([m.ic for m in runs], ddof=1)
+        predicted = math.sqrt(np.mean([m.ic_se ** 2 for m in runs]))
+        print(f"\n{reference}: IC spread over seeds {spread:.4f}, predicted {predicted:.4f}")
+        assert 0.5 < spread / predicted < 1.5, (reference, spread, predicted)

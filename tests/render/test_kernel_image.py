@@ -145,9 +145,64 @@ def test_bad_estimator_settings_fail_with_the_field_named():
         camera_renderer(scene, scene.cameras[0], "walk")
     with pytest.raises(ValueError, match="interface: the kernel estimator needs the 'fast'"):
         camera_renderer(scene, scene.cameras[0], "kernel", interface="exact")
-    with pytest.raises(ValueError, match="kernel_photons: must be an integer >= 2"):
+    with pytest.raises(ValueError, match=r"(?s)kernel_photons.*must be in \[2, 1e\+09\], got 0"):
         KernelSettings(kernel_photons=0)
-    with pytest.raises(ValueError, match=r"cell_mm: must be in \(0, 100\] mm"):
+    with pytest.raises(ValueError, match=r"(?s)cell_mm.*must be in \(0, 100\] mm"):
         KernelSettings(cell_mm=float("nan"))
+    with pytest.raises(ValueError, match=r"render\.kernel\.batches: must be in \[2, 1024\], got 1"):
+        scene.with_overrides(paths={"render.kernel.batches": 1})
+    with pytest.raises(ValueError, match="estimator: 'kernel' needs interface 'fast'"):
+        scene.with_overrides(paths={"render.interface": "exact", "render.estimator": "kernel"})
     with pytest.raises(ValueError, match="spp: the kernel estimator takes 1 to 1024"):
         KernelRenderer(scene, scene.cameras[0], settings=SETTINGS).render_band(940.0, spp=0)
+
+
+def test_the_kernel_is_the_default_estimator_of_fast_scenes_only():
+    """`render.estimator` unset: the kernel renders the fast interface and the reference walk the
+    exact one (which the kernel cannot render); an explicit choice wins."""
+    scene = patch_scene(8, 4)
+    camera = scene.cameras[0]
+    assert type(camera_renderer(scene, camera)) is KernelRenderer
+    assert type(camera_renderer(scene, camera, interface="exact")) is CameraRenderer
+    exact = scene.with_overrides(paths={"render.interface": "exact"})
+    assert type(camera_renderer(exact, exact.cameras[0])) is CameraRenderer
+    chosen = scene.with_overrides(paths={"render.estimator": "reference"})
+    assert type(camera_renderer(chosen, chosen.cameras[0])) is CameraRenderer
+    assert type(camera_renderer(chosen, chosen.cameras[0], "kernel")) is KernelRenderer
+
+
+def test_twin_without_veins_is_the_vein_free_scene_from_the_same_tables():
+    """`render_twin`'s vein-free image equals a render of the scene with its vein removed at the
+    same seed (the kernel tally depends on the seed and the layers only), its veined image equals
+    `render_band`, and each image is the mean of its per-batch passes."""
+    small = SETTINGS.model_copy(update={"kernel_photons": 40_000, "profile_photons_per_bin": 800})
+    scene = patch_scene(12, 4)
+    renderer = KernelRenderer(scene, scene.cameras[0], settings=small)
+    veined, free = renderer.render_twin(940.0, seed=3)
+    data = scene.model_dump()
+    data["veins"] = []
+    bare = scenes.Scene.from_data(data)
+    alone = KernelRenderer(bare, bare.cameras[0], settings=small).render_band(940.0, seed=3)
+    np.testing.assert_allclose(free.radiance, alone.radiance, rtol=1e-6)
+    np.testing.assert_allclose(veined.radiance, renderer.render_band(940.0, seed=3).radiance, rtol=1e-6)
+    for image in (veined, free):
+        assert image.passes.shape == (small.batches, 4, 12)
+        np.testing.assert_allclose(image.passes.mean(axis=0), image.radiance, rtol=1e-9)
+    vein_columns = veined.radiance.mean(axis=0)[:3]  # the vein at x = 0 under the first columns
+    assert np.all(vein_columns < free.radiance.mean(axis=0)[:3])
+
+
+def test_tof_intensity_is_the_unmodulated_radiance_and_bounds_the_phasor():
+    """With TOF the kernel tallies the intensity beside the phasor from the same photons: the
+    frame's radiance (the TOF's DC) equals the unmodulated render at the same seed, and
+    |phasor| <= DC in every pixel (a sum of unit phasors cannot exceed its weight). Guards against
+    taking the phasor's real part as the radiance (a few per cent low at 30 MHz, and |P| > DC)."""
+    small = SETTINGS.model_copy(update={"kernel_photons": 40_000, "profile_photons_per_bin": 800})
+    scene = patch_scene(12, 4)
+    camera = scene.cameras[0]
+    plain = KernelRenderer(scene, camera, settings=small).render_band(940.0, seed=4)
+    tof = KernelRenderer(scene, camera, settings=small, f_mod_hz=30e6).render_band(940.0, seed=4)
+    np.testing.assert_allclose(tof.radiance, plain.radiance, rtol=1e-5)
+    magnitude = np.hypot(tof.phasor_re, tof.phasor_im)
+    assert np.all(magnitude <= tof.radiance * (1 + 1e-6))
+    assert np.all(tof.phasor_re < 0.9999 * tof.radiance)  # the path length turns the phasor
