@@ -1,0 +1,163 @@
+"""The walk's ray queries (render.geometry) against a brute-force ray march written here (issue 16).
+
+Each ray starts inside the tissue, in a region the test finds itself (depth below a plane or a
+cylinder, distance to each vein's centreline segments); the true next boundary is where that
+region first changes along the ray (marched at 5 µm, then bisected), and the region beyond is the
+one just past it. `Geometry.next_boundary` must give that distance and that region, and
+`boundary_normal` the normal of that surface. The image tests reach these queries only through
+noisy renders, so a wrong end sphere, a joint between capsules or a cylinder root passed them.
+"""
+import numpy as np
+import pytest
+
+from render.backend import dr, mi
+from render.geometry import Geometry, LayerStack, VeinTube
+
+BOTTOMS = (0.1, 1.5, 4.0)
+HALF = (8.0, 10.0)
+RADIUS = 30.0
+REACH = 12.0
+STEP = 0.005
+
+
+def planar_stack() -> LayerStack:
+    bent = VeinTube(np.array([[-6.0, -8.0, -2.5], [0.0, 0.0, -2.7], [5.0, 7.0, -2.4]]), 0.6, 2)
+    short = VeinTube(np.array([[-6.0, 5.0, -3.2], [-1.0, 6.0, -3.0]]), 0.4, 2)
+    shallow = VeinTube(np.array([[2.0, -6.0, -0.8], [2.0, -1.0, -0.8]]), 0.3, 1)
+    return LayerStack(BOTTOMS, half_extent_mm=HALF, veins=(bent, short, shallow))
+
+
+def cylinder_stack() -> LayerStack:
+    along = VeinTube(np.array([[0.0, -9.0, -2.5], [0.5, 0.0, -2.6], [0.0, 9.0, -2.5]]), 0.7, 2)
+    return LayerStack(BOTTOMS, kind="cylinder", radius_mm=RADIUS, veins=(along,))
+
+
+def _segment_distance(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    ab = b - a
+    s = np.clip(((q - a) @ ab) / (ab @ ab), 0.0, 1.0)
+    return np.linalg.norm(q - (a + s[..., None] * ab), axis=-1)
+
+
+def regions(stack: LayerStack, q: np.ndarray) -> np.ndarray:
+    """The region code of each point (..., 3), by the stack's definition."""
+    n = stack.n_layers
+    if stack.kind == "planar":
+        depth = -q[..., 2]
+    else:
+        depth = RADIUS - np.hypot(q[..., 0], q[..., 2] + RADIUS)
+    out = np.searchsorted(np.asarray(BOTTOMS), depth, side="left")  # 0..n-1, n below the stack
+    out = np.where(out >= n, stack.air_bottom, out)
+    for k, vein in enumerate(stack.veins):
+        pts = vein.points_mm
+        inside = np.zeros(q.shape[:-1], bool)
+        for a, b in zip(pts[:-1], pts[1:]):
+            inside |= _segment_distance(q, a, b) < vein.radius_mm
+        out = np.where(inside, n + k, out)
+    out = np.where(depth < 0, stack.air_top, out)
+    if stack.half_extent_mm is not None:
+        lateral = (np.abs(q[..., 0]) > HALF[0]) | (np.abs(q[..., 1]) > HALF[1])
+        out = np.where(lateral & (depth >= 0), stack.lost, out)
+    return out
+
+
+def marched(stack: LayerStack, p: np.ndarray, d: np.ndarray):
+    """(t, region beyond) of the first region change along each ray within REACH (inf, -1 if none)."""
+    t = np.arange(1, int(REACH / STEP) + 1) * STEP
+    start = regions(stack, p)
+    has, first = np.zeros(len(p), bool), np.zeros(len(p), int)
+    for lo in range(0, len(p), 200):  # 200 rays at a time bounds the memory
+        block = slice(lo, lo + 200)
+        seen = regions(stack, p[block, None, :] + t[None, :, None] * d[block, None, :])
+        changed = seen != start[block, None]
+        has[block], first[block] = changed.any(axis=1), np.argmax(changed, axis=1)
+    lo, hi = np.where(first > 0, t[first - 1], 0.0), t[first]
+    for _ in range(30):  # bisect to well below float32 resolution
+        mid = 0.5 * (lo + hi)
+        same = regions(stack, p + mid[:, None] * d) == start
+        lo, hi = np.where(same, mid, lo), np.where(same, hi, mid)
+    beyond = regions(stack, p + (hi + 1e-4)[:, None] * d)
+    return np.where(has, hi, np.inf), np.where(has, beyond, -1), start
+
+
+def starts(stack: LayerStack, count: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Start points inside the tissue (half of them near a vein centreline) and unit directions."""
+    rng = np.random.default_rng(seed)
+    box = np.c_[rng.uniform(-HALF[0], HALF[0], count), rng.uniform(-HALF[1], HALF[1], count),
+                rng.uniform(-4.0, 0.0, count)]
+    near = []
+    for vein in stack.veins:
+        pts = vein.points_mm
+        k = rng.integers(0, len(pts) - 1, count)
+        s = rng.uniform(0, 1, count)[:, None]
+        near.append(pts[k] + s * (pts[k + 1] - pts[k]) + rng.normal(0, vein.radius_mm, (count, 3)))
+    p = np.concatenate([box, *near])
+    p = p[rng.permutation(len(p))[:count]]
+    d = rng.normal(size=(count, 3))
+    return p, d / np.linalg.norm(d, axis=1, keepdims=True)
+
+
+def queried(stack: LayerStack, p: np.ndarray, d: np.ndarray, region: np.ndarray):
+    geometry = Geometry(stack)
+    pj, dj = mi.Point3f(*p.T.astype(np.float32)), mi.Vector3f(*d.T.astype(np.float32))
+    rj = mi.UInt32(region.astype(np.uint32))
+    t, nxt = geometry.next_boundary(pj, dj, rj, mi.Float(REACH))
+    q = pj + dj * t
+    normal = geometry.boundary_normal(q, rj, nxt)
+    dr.eval(t, nxt, normal)
+    return np.array(t, float), np.array(nxt, int), np.array(normal, float).reshape(3, -1).T
+
+
+def expected_normal(stack: LayerStack, q: np.ndarray, region: np.ndarray, nxt: np.ndarray) -> np.ndarray:
+    """The boundary normal (up to sign) at points q between region and nxt."""
+    n = stack.n_layers
+    if stack.kind == "planar":
+        out = np.tile([0.0, 0.0, 1.0], (len(q), 1))
+    else:
+        radial = np.c_[q[:, 0], np.zeros(len(q)), q[:, 2] + RADIUS]
+        out = radial / np.linalg.norm(radial, axis=1, keepdims=True)
+    vein_of = np.where(region >= n, region - n, nxt - n)
+    for k, vein in enumerate(stack.veins):
+        sel = (vein_of == k) & (((region >= n) & (region < stack.n_regions)) | ((nxt >= n) & (nxt < stack.n_regions)))
+        if not sel.any():
+            continue
+        pts = vein.points_mm
+        best = np.full(sel.sum(), np.inf)
+        normal = np.zeros((sel.sum(), 3))
+        for a, b in zip(pts[:-1], pts[1:]):
+            ab = b - a
+            s = np.clip(((q[sel] - a) @ ab) / (ab @ ab), 0.0, 1.0)
+            radial = q[sel] - (a + s[:, None] * ab)
+            gap = np.abs(np.linalg.norm(radial, axis=1) - vein.radius_mm)
+            take = gap < best
+            best = np.where(take, gap, best)
+            normal = np.where(take[:, None], radial, normal)
+        out[sel] = normal / np.linalg.norm(normal, axis=1, keepdims=True)
+    return out
+
+
+@pytest.mark.parametrize("build", [planar_stack, cylinder_stack], ids=["planar_patch", "forearm_cylinder"])
+def test_next_boundary_and_its_normal_match_a_brute_force_march(build):
+    """Guards every term of the plane, cylinder and capsule intersections, the end spheres, the
+    joint test between neighbouring capsules, the lateral exit and the region codes beyond."""
+    stack = build()
+    p, d = starts(stack, 3000, seed=5)
+    t_ref, beyond_ref, region = marched(stack, p, d)
+    keep = region < stack.n_regions  # the walk only asks from inside the tissue
+    p, d, t_ref, beyond_ref, region = p[keep], d[keep], t_ref[keep], beyond_ref[keep], region[keep]
+    assert len(p) > 2000 and (region >= stack.n_layers).sum() > 300  # many start inside a vein
+    t, nxt, normal = queried(stack, p, d, region)
+    found = np.isfinite(t_ref)
+    # float32 kernels: a distance agrees to 2e-3 mm; rays that merely graze a surface (a chord
+    # shorter than the march step) may be missed by either side, at most 0.3 % of them
+    agree = np.where(found, (np.abs(t - t_ref) < 2e-3) & (nxt == beyond_ref), t > REACH - 1e-3)
+    assert agree.mean() > 0.997, np.flatnonzero(~agree)[:10]
+    ok = found & agree & (beyond_ref != stack.lost)
+    q = p[ok] + t_ref[ok, None] * d[ok]
+    cos = np.abs(np.einsum("ij,ij->i", normal[ok], expected_normal(stack, q, region[ok], beyond_ref[ok])))
+    assert np.mean(cos > 1 - 1e-3) > 0.997
+    # every kind of crossing occurs: into and out of each vein, up, down and (planar) sideways
+    for code in range(stack.n_regions):
+        assert (beyond_ref[ok] == code).any()
+    assert (beyond_ref == stack.air_top).any() and (beyond_ref == stack.air_bottom).any()
+    if stack.half_extent_mm is not None:
+        assert (beyond_ref == stack.lost).any()
