@@ -1,0 +1,113 @@
+"""The walk's building blocks against closed forms written here (issue 16): Henyey–Greenstein
+moments, Fresnel's equations with Snell's law, mirror reflection, the similarity relation and the
+optics checks. The slab tests check the whole walk against MCML; these pin each piece without noise.
+
+HG phase function (Henyey & Greenstein 1941): ⟨cos θ⟩ = g, ⟨cos²θ⟩ = (1 + 2g²)/3, and its CDF
+P(cos θ ≤ μ) = (1 − g²)/(2g) · [(1 + g² − 2gμ)^(-1/2) − (1 + g)^(-1)].
+"""
+import math
+
+import numpy as np
+import pytest
+
+from render.backend import dr, mi
+from render.geometry import Geometry, LayerStack
+from render.walk import C_MM_PER_S, RegionOptics, fresnel_split, reflect, sample_hg
+
+D0 = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
+NORMAL = np.array([0.1, 0.2, 1.0]) / np.linalg.norm([0.1, 0.2, 1.0])
+
+
+def vec(a) -> mi.Vector3f:
+    return mi.Vector3f(*np.atleast_2d(np.asarray(a, np.float32)).T)
+
+
+def arr(v) -> np.ndarray:
+    return np.array(v, float).reshape(3, -1).T
+
+
+def hg_cdf(mu, g):
+    return (1 - g * g) / (2 * g) * ((1 + g * g - 2 * g * mu) ** -0.5 - 1 / (1 + g))
+
+
+@pytest.mark.parametrize("g", [0.9, 0.5, -0.3, 0.0])
+def test_hg_scattering_follows_the_henyey_greenstein_distribution(g):
+    """Stratified u1 (200 000 lanes): the mean and mean square cosine to the old direction and the
+    CDF at five cosines agree with HG to 5e-3; the azimuth is uniform. Guards every term of the
+    inversion and the g → 0 branch."""
+    n = 200_000
+    u1 = (np.arange(n) + 0.5) / n
+    u2 = np.random.default_rng(1).permutation(u1)
+    out = arr(sample_hg(vec(np.tile(D0, (n, 1))), mi.Float(g), mi.Float(u1.astype(np.float32)),
+                        mi.Float(u2.astype(np.float32))))
+    np.testing.assert_allclose(np.linalg.norm(out, axis=1), 1.0, atol=1e-5)
+    mu = out @ D0
+    assert mu.mean() == pytest.approx(g, abs=5e-3)
+    assert (mu**2).mean() == pytest.approx((1 + 2 * g * g) / 3, abs=5e-3)
+    for m in (-0.8, -0.2, 0.3, 0.7, 0.95):
+        expected = (m + 1) / 2 if g == 0 else hg_cdf(m, g)
+        assert np.mean(mu <= m) == pytest.approx(expected, abs=5e-3)
+    # azimuth about D0: the transverse part points every way equally (zero mean, isotropic spread)
+    transverse = out - mu[:, None] * D0
+    assert np.abs(transverse.mean(axis=0)).max() < 5e-3
+
+
+def fresnel(cos_i, n1, n2):
+    sin_t = n1 / n2 * np.sqrt(np.maximum(0, 1 - cos_i**2))
+    tir = sin_t >= 1
+    cos_t = np.sqrt(np.maximum(0, 1 - sin_t**2))
+    rs = (n1 * cos_i - n2 * cos_t) / (n1 * cos_i + n2 * cos_t)
+    rp = (n1 * cos_t - n2 * cos_i) / (n1 * cos_t + n2 * cos_i)
+    return np.where(tir, 1.0, 0.5 * (rs**2 + rp**2))
+
+
+@pytest.mark.parametrize("n1, n2", [(1.4, 1.0), (1.0, 1.4), (1.37, 1.44)])
+@pytest.mark.parametrize("flip", [False, True])
+def test_fresnel_split_reflects_and_refracts_by_fresnel_and_snell(n1, n2, flip):
+    """R from Fresnel's equations, the mirror direction, and a refracted direction in the plane of
+    incidence with n1 sin θi = n2 sin θt, for either orientation of the normal."""
+    rng = np.random.default_rng(4)
+    d = rng.normal(size=(400, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    normal = -NORMAL if flip else NORMAL
+    r, d_refl, d_refr = fresnel_split(vec(d), vec(np.tile(normal, (400, 1))), mi.Float(n1), mi.Float(n2))
+    r, d_refl, d_refr = np.array(r, float), arr(d_refl), arr(d_refr)
+    cos_i = np.abs(d @ normal)
+    np.testing.assert_allclose(r, fresnel(cos_i, n1, n2), atol=2e-5)
+    np.testing.assert_allclose(d_refl, d - 2 * (d @ normal)[:, None] * normal, atol=1e-5)
+    ok = r < 1 - 1e-6
+    side = np.sign(d[ok] @ normal)
+    cos_t = np.abs(d_refr[ok] @ normal)
+    sin_i, sin_t = np.sqrt(1 - cos_i[ok] ** 2), np.sqrt(np.maximum(0, 1 - cos_t**2))
+    np.testing.assert_allclose(n1 * sin_i, n2 * sin_t, atol=2e-4)
+    assert np.all(np.sign(d_refr[ok] @ normal) == side)  # goes on through the surface
+    coplanar = np.einsum("ij,ij->i", np.cross(d[ok], normal), d_refr[ok])
+    np.testing.assert_allclose(coplanar, 0.0, atol=1e-4)
+    np.testing.assert_allclose(arr(reflect(vec(d), vec(np.tile(normal, (400, 1))))), d_refl, atol=1e-5)
+
+
+def test_similarity_relation_keeps_reduced_scattering_and_optics_are_checked():
+    """μs → μs(1 − g), g → 0; regions then air_top, air_bottom, lost with n_above, n_below, 1; every
+    range check names the field and its range, ends included (g open)."""
+    geometry = Geometry(LayerStack((0.1, 2.0)))
+    optics = RegionOptics.for_geometry(geometry, [0.02, 0.01], [30.0, 20.0], [0.8, 0.9], [1.45, 1.4],
+                                       n_above=1.33, n_below=1.5, similarity=True)
+    np.testing.assert_allclose(optics.mus_mm, [6.0, 2.0, 0, 0, 0])
+    np.testing.assert_allclose(optics.g, 0.0)
+    np.testing.assert_allclose(optics.mua_mm, [0.02, 0.01, 0, 0, 0])
+    np.testing.assert_allclose(optics.n, [1.45, 1.4, 1.33, 1.5, 1.0])
+    full = RegionOptics.for_geometry(geometry, 0.0, 0.0, -0.99, 3.0)
+    np.testing.assert_allclose(full.g, [-0.99, -0.99, 0, 0, 0])
+    RegionOptics.for_geometry(geometry, 0.0, 0.0, 0.0, 1.0)
+    cases = (("mua_mm", (-0.1, 1, 0, 1.4), r"\[0, inf\]"), ("mus_mm", (0, -1, 0, 1.4), r"\[0, inf\]"),
+             ("g", (0, 1, 1.0, 1.4), r"\[-1, 1\] \(open\)"), ("g", (0, 1, -1.0, 1.4), r"\[-1, 1\] \(open\)"),
+             ("n", (0, 1, 0, 0.99), r"\[1, 3\]"), ("n", (0, 1, 0, 3.01), r"\[1, 3\]"))
+    for field, values, text in cases:
+        with pytest.raises(ValueError, match=rf"{field}: must be in {text}, got .* for region 0"):
+            RegionOptics.for_geometry(geometry, *values)
+
+
+def test_speed_of_light_is_the_defined_value():
+    """c = 299 792 458 m/s exactly (SI), in mm/s: TOF phases are 2π f L/c."""
+    assert C_MM_PER_S == 299_792_458 * 1000
+    assert math.isclose(C_MM_PER_S, 2.99792458e11)
