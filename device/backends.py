@@ -2,8 +2,10 @@
 recorded data or a real driver is a change of `backend:` in the YAML file.
 
 A backend is a factory `factory(context) -> device` registered under a device kind (`stereo`,
-`leds`, `polarizer`, `robot`, `watchdog`, `tof`) and a name. Built-in: `mock` for every kind, `replay`
-for `stereo`. The TOF camera is optional: a configuration without a `tof` section builds none.
+`leds`, `polarizer`, `robot`, `watchdog`, `tof`, `swir_tof`) and a name. Built-in: `mock` for every
+kind, `replay` for `stereo` and `swir_tof`. A configuration builds only the devices it has sections
+for: paper 2's device has `stereo`, `polarizer` and `robot` (and optionally `tof`), paper 1's the
+`swir_tof` rig (a SWIR and a TOF camera with their registration) and no robot.
 A real driver package calls `register_backend("robot", "zaber", make_robot)`.
 """
 from __future__ import annotations
@@ -16,11 +18,11 @@ import numpy as np
 from .clock import SimClock
 from .config import DeviceConfig
 
-__all__ = ["BuildContext", "Devices", "available_backends", "build_devices", "register_backend"]
+__all__ = ["BuildContext", "Devices", "available_backends", "build_devices", "load_calibration", "register_backend"]
 
-KINDS = ("watchdog", "leds", "polarizer", "robot", "stereo", "tof")  # build order: later kinds may use earlier ones
+KINDS = ("watchdog", "leds", "polarizer", "robot", "stereo", "tof", "swir_tof")  # build order: later kinds may use earlier ones
 #: Kinds a configuration may leave out (its section is None).
-OPTIONAL_KINDS = ("tof",)
+OPTIONAL_KINDS = ("polarizer", "robot", "stereo", "tof", "swir_tof")
 
 
 @dataclass
@@ -59,15 +61,21 @@ class Devices:
     world: Any = None
     injector: Any = None
     tof: Any = None
+    swir_tof: Any = None
 
     def fault_targets(self) -> dict[str, Any]:
-        """Devices faults may be injected into, by name (the TOF camera as `tof`)."""
-        targets = {"leds": self.leds, "polarizer": self.polarizer, "robot": self.robot, "stereo": self.stereo}
+        """Devices faults may be injected into, by name (the TOF camera as `tof`, paper 1's rig as
+        `swir_tof`, its cameras as `swir` and `tof`)."""
+        targets = {name: device for name, device in (("leds", self.leds), ("polarizer", self.polarizer),
+                                                     ("robot", self.robot), ("stereo", self.stereo))
+                   if device is not None}
         for camera in (getattr(self.stereo, "left", None), getattr(self.stereo, "right", None)):
             if camera is not None:
                 targets[camera.name] = camera
         if self.tof is not None:
             targets["tof"] = self.tof
+        if self.swir_tof is not None:
+            targets.update(swir_tof=self.swir_tof, swir=self.swir_tof.swir, tof=self.swir_tof.tof)
         return targets
 
 
@@ -168,6 +176,50 @@ def _mock_tof(context: BuildContext):
     return MockTofCamera(context.clock, context.world(), context.config.tof, _render_cache(context), noise_seed)
 
 
+def load_calibration(path):
+    """A stored SWIR-TOF registration (`device.hal.SwirTofCalibration` as JSON)."""
+    import json
+    from pathlib import Path
+
+    from .hal import SwirTofCalibration
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"swir_tof.calibration_file: no such file {path.name!r} (make one: veinbench device calibrate)")
+    return SwirTofCalibration.from_dict(json.loads(path.read_text(encoding="utf-8"))["calibration"])
+
+
+def _mock_swir_tof(context: BuildContext):
+    from .mock.camera import MockCamera
+    from .mock.leds import MockLedDriver
+    from .mock.swir_tof import MockSwirTofRig
+    from .mock.tof import MockTofCamera
+
+    settings = context.config.swir_tof
+    leds = _require_mock(context, "leds", MockLedDriver, "swir_tof.backend")
+    world = context.world()
+    kinds = {c.name: c.kind for c in world.rest_scene.all_cameras()}
+    if kinds.get(settings.swir.camera) not in ("swir", "nir"):
+        raise ValueError(f"swir_tof.swir.camera: must name one of the scene's SWIR/NIR cameras "
+                         f"{sorted(n for n, k in kinds.items() if k in ('swir', 'nir'))}, got {settings.swir.camera!r}")
+    cache = _render_cache(context)
+    swir_seed, tof_seed, rig_seed = (int(s.generate_state(1)[0]) for s in context.seed.spawn(3))
+    swir = MockCamera(context.clock, world, leds, None, None, settings.swir.camera, settings.swir, cache, swir_seed,
+                      context.frames)
+    tof = MockTofCamera(context.clock, world, settings.tof, cache, tof_seed)
+    stored = None if settings.calibration_file is None else load_calibration(context.config.resolve(settings.calibration_file))
+    return MockSwirTofRig(context.clock, world, swir, tof, settings, stored, rig_seed)
+
+
+def _replay_swir_tof(context: BuildContext):
+    from .replay.swir_tof import ReplaySwirTofRig
+
+    dataset = context.config.swir_tof.dataset
+    if dataset is None:
+        raise ValueError("swir_tof.dataset: the replay backend needs the folder of a recording (veinbench device run --record)")
+    return ReplaySwirTofRig(context.clock, context.config.resolve(dataset))
+
+
 def _replay_stereo(context: BuildContext):
     from .replay.stereo import ReplayStereoRig
 
@@ -178,9 +230,11 @@ def _replay_stereo(context: BuildContext):
 
 
 for _kind, _factory in (("watchdog", _mock_watchdog), ("leds", _mock_leds), ("polarizer", _mock_polarizer),
-                        ("robot", _mock_robot), ("stereo", _mock_stereo), ("tof", _mock_tof)):
+                        ("robot", _mock_robot), ("stereo", _mock_stereo), ("tof", _mock_tof),
+                        ("swir_tof", _mock_swir_tof)):
     register_backend(_kind, "mock", _factory)
 register_backend("stereo", "replay", _replay_stereo)
+register_backend("swir_tof", "replay", _replay_swir_tof)
 
 
 def build_devices(config: DeviceConfig, seed: int, faults: list[Any] = (), cache: Any = None,
@@ -202,7 +256,7 @@ def build_devices(config: DeviceConfig, seed: int, faults: list[Any] = (), cache
             raise ValueError(f"{kind}.backend: must be one of {sorted(_FACTORIES[kind])}, got {name!r}")
         context.built[kind] = factory(context)
     devices = Devices(*(context.built[k] for k in ("stereo", "leds", "polarizer", "robot", "watchdog")), clock,
-                      context._world, tof=context.built["tof"])
+                      context._world, tof=context.built["tof"], swir_tof=context.built["swir_tof"])
     if faults:
         from .mock.injector import FaultInjector
 

@@ -9,7 +9,7 @@ sources; the others cite research/sensors.md or the papers.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import yaml
 from pydantic import AfterValidator, BaseModel, ConfigDict, ValidationError, model_validator
@@ -21,9 +21,9 @@ from .faults import ARM_OFFSET_LIMIT_MM
 from .hal import AXES
 
 __all__ = [
-    "AxisSettings", "DeviceConfig", "LedSettings", "PolarizerSettings", "PRESET_DIR", "ProcedureSettings",
-    "RobotSettings", "StereoSettings", "TofSettings", "WatchdogSettings", "available_presets", "config_from_data",
-    "load_config",
+    "AxisSettings", "CameraSettings", "DeviceConfig", "LedSettings", "LocalisationSettings", "PolarizerSettings",
+    "PRESET_DIR", "ProcedureSettings", "RobotSettings", "StereoSettings", "SwirSettings", "SwirTofSettings",
+    "TofSettings", "WatchdogSettings", "available_presets", "config_from_data", "load_config",
 ]
 
 PRESET_DIR = Path(__file__).parent / "presets"
@@ -47,14 +47,20 @@ class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
-class StereoSettings(_Model):
-    """The NIR stereo pair: the scene's pair, the ROI read out, rendering and timing."""
+#: Image estimator of a mock camera's renders (`render.estimators`): `kernel` (Monte Carlo tables of
+#: the skin, budgets from the scene's `render.kernel`; `spp` = sub-pixel samples) or `reference`
+#: (the brute-force walk; `spp` = paths per pixel).
+_Estimator = Literal["kernel", "reference"]
+
+
+class CameraSettings(_Model):
+    """An area camera of the device (mock backend): the ROI read out, rendering and timing."""
 
     backend: str = "mock"
-    pair: str = "stereo"
-    #: Sensor window (x0, y0, width, height) px read out by both cameras (None: full sensor).
+    #: Sensor window (x0, y0, width, height) px read out (None: full sensor).
     roi_px: tuple[_RoiOffset, _RoiOffset, _RoiSize, _RoiSize] | None = None
-    spp: Annotated[int, interval(2, 1 << 20)] = 384
+    estimator: _Estimator = "kernel"
+    spp: Annotated[int, interval(2, 1 << 20)] = 4
     render_seed: Annotated[int, interval(0, 2**31 - 1)] = 0
     exposure_s: Annotated[float, interval(0, 10, "s", lo_open=True)] | None = None
     gain: Annotated[float, interval(0, 100, lo_open=True)] = 1.0
@@ -64,8 +70,23 @@ class StereoSettings(_Model):
     vblank_rows: Annotated[int, interval(0, 10000)] = 45
     #: Link bandwidth (FireWire 400: 50 MB/s), bytes per second; 2 bytes per pixel.
     link_bytes_per_s: _BytesPerS = 50e6
+
+
+class StereoSettings(CameraSettings):
+    """The NIR stereo pair: the scene's pair, the ROI both cameras read out, rendering and timing."""
+
+    pair: str = "stereo"
     #: Folder of a recorded dataset (replay backend), relative to the config file.
     dataset: str | None = None
+
+
+class SwirSettings(CameraSettings):
+    """Paper 1's SWIR camera: the scene's camera, the render resolution, rendering and timing."""
+
+    camera: str = "swir"
+    #: Pixels rendered as a fraction of the sensor's along each side (1: every sensor pixel); the
+    #: frames have the rendered size (as a binned read-out), the timing and the optics are the sensor's.
+    scale: Annotated[float, interval(0, 1, lo_open=True)] = 1.0
 
 
 class TofSettings(_Model):
@@ -75,7 +96,8 @@ class TofSettings(_Model):
 
     backend: str = "mock"
     camera: str = "tof"
-    spp: Annotated[int, interval(2, 1 << 20)] = 64
+    estimator: _Estimator = "kernel"
+    spp: Annotated[int, interval(2, 1 << 20)] = 4
     render_seed: Annotated[int, interval(0, 2**31 - 1)] = 0
     integration_time_s: Annotated[float, interval(0, 1, "s", lo_open=True)] | None = None
     modulation_frequency_hz: Annotated[float, interval(0, 1e9, "Hz", lo_open=True)] | None = None
@@ -230,6 +252,93 @@ class ProcedureSettings(_Model):
         return self
 
 
+class SwirTofSettings(_Model):
+    """Paper 1's two cameras (SWIR + TOF) on one software trigger, with their stored registration
+    and, for the mock, the control-point calibration sequence it can be re-made from."""
+
+    backend: str = "mock"
+    swir: SwirSettings = SwirSettings()
+    tof: TofSettings = TofSettings()
+    #: Stored SWIR-TOF registration (JSON written by `veinbench device calibrate`), relative to the
+    #: config file (None: the rig has none stored and must run its calibration sequence).
+    calibration_file: str | None = None
+    #: Folder of a recording (replay backend), relative to the config file.
+    dataset: str | None = None
+    #: Control-point pairs a calibration sequence picks (paper 1: 5 in each of 20 scenes).
+    calibration_pairs: Annotated[int, interval(4, 10000)] = 100
+    #: Hand-picking error of a control point, full-resolution px (ASSUMPTION, as benchmark/papers/paper1.py).
+    picking_sigma_px: Annotated[float, interval(0, 10, "px")] = 0.5
+    #: Error of a control point's measured 3-D position, mm (ASSUMPTION: a ruler on the skin).
+    point_sigma_mm: Annotated[float, interval(0, 10, "mm")] = 0.5
+    #: Simulated time one calibration sequence takes (ASSUMPTION: the operator picks the points), s.
+    calibration_s: _Seconds = 5.0
+
+
+class LocalisationSettings(_Model):
+    """Paper 1's vein localisation procedure (Fernández & Armada 2017 unless marked): segment the
+    SWIR frame, register it to the TOF frame and report vein points in 3-D."""
+
+    #: Segmentation (either paper-1 pipeline) and its parameters (pixel lengths at the SWIR render scale).
+    detector: Literal["fernandez2017_kmeans", "fernandez2017_max_curvature"] = "fernandez2017_kmeans"
+    detector_params: dict[str, Any] = {}
+    #: `stored`: the rig's stored registration; `sequence`: re-made from control points at the start.
+    calibration: Literal["stored", "sequence"] = "stored"
+    #: ε of paper 1's eq. (4): RANSAC inlier threshold, full-resolution SWIR px.
+    ransac_threshold_px: Annotated[float, interval(0, 50, "px", lo_open=True)] = 6.0
+    #: Largest misalignment of the limb's silhouette in the two registered views (full-resolution
+    #: SWIR px) taken as the registration in force; above it the calibration is stale (ASSUMPTION).
+    registration_tolerance_px: Annotated[float, interval(0, 200, "px", lo_open=True)] = 12.0
+    #: Re-make a stale registration from the calibration sequence (else abort).
+    recalibrate: bool = True
+    #: SWIR exposure before auto-exposure (the preset camera's), s.
+    initial_exposure_s: Annotated[float, interval(0, 10, "s", lo_open=True)] = 1.2e-4
+    exposure_percentile: Annotated[float, interval(50, 100)] = 99.0
+    exposure_target: Annotated[float, interval(0, 1, lo_open=True)] = 0.6
+    #: Largest fraction of saturated SWIR pixels in a usable frame (ASSUMPTION).
+    saturation_limit: Annotated[float, interval(0, 1)] = 0.01
+    #: A SWIR frame whose exposure percentile is below this fraction of full scale is dark (LEDs off).
+    dark_level: Annotated[float, interval(0, 1)] = 0.05
+    #: TOF integration before auto-exposure (paper 1's benchmark: 1.3 ms), s.
+    initial_integration_s: Annotated[float, interval(0, 1, "s", lo_open=True)] = 1.3e-3
+    #: Largest fraction of limb pixels with a saturated TOF tap in a usable frame (ASSUMPTION).
+    tof_saturation_limit: Annotated[float, interval(0, 1)] = 0.02
+    #: Largest time between the SWIR and TOF triggers of one pair (ASSUMPTION: the hand moves < 0.1 mm), s.
+    sync_tolerance_s: Annotated[float, interval(0, 10, "s", lo_open=True)] = 0.02
+    #: Largest shift of the hand between the two SWIR frames bracketing a pair (render px).
+    motion_limit_px: Annotated[float, interval(0, 100, "px", lo_open=True)] = 0.5
+    #: Synchronised pairs averaged into one map (the SR4000's distance noise is ~9 mm per frame at
+    #: 1.3 ms on skin at 400 mm: four pairs and a 3x3 median bring it to ~3 mm).
+    pairs: Annotated[int, interval(2, 64)] = 4
+    #: TOF pixels below this confidence give no point.
+    min_confidence: Annotated[float, interval(0, 1)] = 0.2
+    #: A TOF pixel near a jump of the (averaged, 5x5 median filtered) distance above this over
+    #: 5x5 px is at the limb's edge, where pixels mix limb and table (flying pixels), mm.
+    flying_pixel_mm: Annotated[float, interval(0, 1000, "mm", lo_open=True)] = 10.0
+    #: Vein centreline points are reported every this many SWIR render px.
+    point_step_px: Annotated[int, interval(1, 100)] = 3
+    #: Subtract the calibration's skin offset from the TOF distances (the subsurface delay on skin).
+    skin_offset: bool = True
+    grab_timeout_s: _Seconds = 0.2
+    #: How long a lost device or a missing or bad frame may last before the procedure aborts (s).
+    recovery_limit_s: _Seconds = 1.0
+    cycle_s: _Seconds = 0.1
+    #: Image processing time (segmentation and registration), simulated s (ASSUMPTION).
+    processing_s: Annotated[float, interval(0, 10, "s")] = 0.2
+    time_limit_s: _Seconds = 30.0
+    #: Control points per scene scored in Table 2's form (paper 1: ten measured points).
+    control_points: Annotated[int, interval(1, 1000)] = 10
+
+    @model_validator(mode="after")
+    def _known_params(self) -> LocalisationSettings:
+        from detectors.registry import method, validate_params
+
+        try:
+            validate_params(method(self.detector), dict(self.detector_params))
+        except ValueError as err:
+            raise ValueError(f"detector_params: {err}") from None
+        return self
+
+
 class DeviceConfig(_Model):
     """A complete device configuration (see the module docstring)."""
 
@@ -239,18 +348,44 @@ class DeviceConfig(_Model):
     scene: str
     #: Dotted-path scene overrides (`Scene.with_overrides`), e.g. one render band.
     scene_overrides: dict[str, Any] = {}
-    stereo: StereoSettings = StereoSettings()
+    #: Paper 2's stereo pair (None: the device has none).
+    stereo: StereoSettings | None = StereoSettings()
     leds: LedSettings = LedSettings()
-    polarizer: PolarizerSettings = PolarizerSettings()
-    robot: RobotSettings
+    polarizer: PolarizerSettings | None = PolarizerSettings()
+    #: Paper 2's needle robot (None: the device has none, as paper 1's).
+    robot: RobotSettings | None = None
     watchdog: WatchdogSettings = WatchdogSettings()
     #: Optional TOF camera (None: the device has none).
     tof: TofSettings | None = None
+    #: Paper 1's SWIR + TOF rig (None: the device has none).
+    swir_tof: SwirTofSettings | None = None
     procedure: ProcedureSettings = ProcedureSettings()
+    #: Paper 1's localisation procedure: present, `veinbench device run` localises veins with the
+    #: `swir_tof` rig; absent, it runs paper 2's venipuncture with `stereo` and `robot`.
+    localisation: LocalisationSettings | None = None
     #: Arm displacements (device frame, mm) that random fault campaigns use (renders are cached for them).
     campaign_arm_offsets_mm: list[_ArmOffset] = []
     #: Folder the config was read from (resolves relative paths); not part of the file.
     base_dir: str = "."
+
+    @model_validator(mode="after")
+    def _one_system(self) -> DeviceConfig:
+        if self.localisation is not None:
+            if self.swir_tof is None:
+                raise ValueError("swir_tof: the localisation procedure needs the SWIR + TOF rig section")
+            if self.robot is not None:
+                raise ValueError("robot: the localisation device has no needle robot; leave the section out")
+        else:
+            if self.robot is None:
+                raise ValueError("robot: the venipuncture procedure needs the robot section (or give `localisation:`)")
+            if self.stereo is None or self.polarizer is None:
+                raise ValueError("stereo: the venipuncture procedure needs the stereo and polarizer sections")
+        return self
+
+    @property
+    def system(self) -> str:
+        """`localisation` (paper 1's rig) or `venipuncture` (paper 2's)."""
+        return "localisation" if self.localisation is not None else "venipuncture"
 
     def resolve(self, relative: str) -> Path:
         """A path given in the config, relative to the config file's folder."""

@@ -16,8 +16,8 @@ import numpy as np
 
 __all__ = [
     "AXES", "AXIS_UNITS", "Camera", "DeviceDisconnected", "DeviceError", "DeviceHalted", "DeviceTimeout", "Frame",
-    "LedDriver", "Polarizer", "Robot", "StereoCalibration", "StereoFrames", "StereoRig", "TofCamera", "TofFrame",
-    "TriggerMode", "Watchdog",
+    "ControlPointPairs", "LedDriver", "Polarizer", "Robot", "StereoCalibration", "StereoFrames", "StereoRig",
+    "SwirTofCalibration", "SwirTofFrames", "SwirTofRig", "TofCamera", "TofFrame", "TriggerMode", "Watchdog",
 ]
 
 #: The needle robot's axes (Chen et al. 2013, Fig. 1b: x, y, θ, φ, insertion) and their units.
@@ -123,6 +123,73 @@ class StereoCalibration:
                 self.right_matrix @ np.hstack([r_right, t_right[:, None]]))
 
 
+@dataclass(frozen=True)
+class SwirTofFrames:
+    """One SWIR frame and one TOF frame from one software trigger (paper 1's rig)."""
+
+    swir: Frame
+    tof: TofFrame
+
+
+@dataclass(frozen=True)
+class SwirTofCalibration:
+    """Paper 1's registration (Sect. 2.2): both cameras' intrinsics (3×3 px) and distortion (k1, k2,
+    p1, p2, k3) for the frames they deliver, image sizes (width, height) px, and the similarity that
+    maps undistorted TOF pixels to undistorted SWIR pixels (`tof_to_swir`: angle rad, translation px,
+    scale), fitted by RANSAC on control-point pairs; `skin_offset_mm`, the mean excess of the TOF's
+    radial distance over the measured one on the control points (its subsurface delay on skin);
+    `made_s` (simulated s, None: made before this run) and `label` say where it comes from."""
+
+    swir_matrix: np.ndarray
+    swir_dist: np.ndarray
+    swir_size_px: tuple[int, int]
+    tof_matrix: np.ndarray
+    tof_dist: np.ndarray
+    tof_size_px: tuple[int, int]
+    tof_to_swir_angle_rad: float
+    tof_to_swir_translation_px: tuple[float, float]
+    tof_to_swir_scale: float
+    skin_offset_mm: float
+    pairs: int
+    inliers: int
+    rms_px: float
+    made_s: float | None = None
+    label: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for name in self.__dataclass_fields__:
+            value = getattr(self, name)
+            out[name] = np.asarray(value).tolist() if isinstance(value, (np.ndarray, tuple)) else value
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> "SwirTofCalibration":
+        missing = set(cls.__dataclass_fields__) - {"made_s", "label"} - set(data)
+        if missing:
+            raise ValueError(f"calibration: missing fields {sorted(missing)}")
+        values = dict(data)
+        for name in ("swir_matrix", "swir_dist", "tof_matrix", "tof_dist"):
+            values[name] = np.asarray(values[name], float)
+        for name in ("swir_size_px", "tof_size_px"):
+            values[name] = tuple(int(v) for v in values[name])
+        values["tof_to_swir_translation_px"] = tuple(float(v) for v in values["tof_to_swir_translation_px"])
+        unknown = set(values) - set(cls.__dataclass_fields__)
+        if unknown:
+            raise ValueError(f"calibration: unknown fields {sorted(unknown)}")
+        return cls(**values)
+
+
+@dataclass(frozen=True)
+class ControlPointPairs:
+    """A calibration sequence's control points: raw (distorted) pixels in the SWIR and TOF frames
+    (N×2, (u, v)) and each point's measured position in the TOF camera frame (N×3 mm)."""
+
+    swir_px: np.ndarray
+    tof_px: np.ndarray
+    tof_mm: np.ndarray
+
+
 @runtime_checkable
 class Camera(Protocol):
     """An area camera (SWIR or NIR)."""
@@ -170,6 +237,23 @@ class StereoRig(Protocol):
     def calibration(self) -> StereoCalibration: ...
     def grab(self, timeout_s: float) -> StereoFrames:
         """One synchronised pair; DeviceTimeout after `timeout_s`."""
+
+
+@runtime_checkable
+class SwirTofRig(Protocol):
+    """Paper 1's SWIR camera and TOF camera on one software trigger, with the stored registration."""
+
+    swir: Camera
+    tof: TofCamera
+
+    def open(self) -> None: ...
+    def close(self) -> None: ...
+    def calibration(self) -> SwirTofCalibration:
+        """The stored registration; DeviceError when the rig has none."""
+    def calibration_sequence(self, count: int, seed: int) -> ControlPointPairs:
+        """Run the calibration sequence (a target seen by both cameras): `count` control points."""
+    def grab(self, timeout_s: float) -> SwirTofFrames:
+        """Trigger both cameras together; DeviceTimeout after `timeout_s`."""
 
 
 @runtime_checkable

@@ -10,7 +10,7 @@ and the measured needle (green, hub in magenta).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import cv2
 import numpy as np
@@ -26,13 +26,16 @@ SCALE = 2
 
 
 def describe_faults(records: list[FaultRecord], events: list[dict[str, Any]], ended_s: float, outcome: str,
-                    references: dict[str, float]) -> list[dict]:
-    """Each fault with the first matching condition the procedure raised after it struck, and its reaction."""
+                    references: dict[str, float], condition_of: Callable[[Any], str | tuple[str, ...]] | None = None,
+                    held: str = "held all motion towards the patient") -> list[dict]:
+    """Each fault with the first matching condition the procedure raised after it struck, and its
+    reaction. `condition_of(fault)` names the condition (or the conditions) a fault shows up as
+    (default: by kind, `FAULT_CONDITIONS`); `held` says what the procedure does while a condition holds."""
     out = []
     for record in records:
         entry = record.as_dict()
         kind = record.fault.kind
-        condition = FAULT_CONDITIONS[kind]
+        condition = condition_of(record.fault) if condition_of is not None else FAULT_CONDITIONS[kind]
         if record.struck_s is None:
             entry["reaction"] = f"did not strike: the run ended at {ended_s:.3f} s, before it was due"
             out.append(entry)
@@ -46,7 +49,8 @@ def describe_faults(records: list[FaultRecord], events: list[dict[str, Any]], en
                                  "slipped encoders: absorbed")
             out.append(entry)
             continue
-        seen = next((e for e in events if e["kind"] == "condition" and e["condition"] == condition
+        matches = (condition,) if isinstance(condition, str) else tuple(condition)
+        seen = next((e for e in events if e["kind"] == "condition" and e["condition"] in matches
                      and e["t_s"] >= record.struck_s - 1e-9), None)
         if seen is None:
             entry["reaction"] = ("no safety condition followed before the run ended" if outcome != "success" else
@@ -58,11 +62,11 @@ def describe_faults(records: list[FaultRecord], events: list[dict[str, Any]], en
                             and e["t_s"] >= seen["t_s"]), None)
             aborted = next((e for e in events if e["kind"] == "abort" and e["t_s"] >= seen["t_s"]), None)
             if cleared is not None and (aborted is None or cleared["t_s"] <= aborted["t_s"]):
-                entry["reaction"] = f"held all motion towards the patient; recovered after {cleared['lasted_s']:.3f} s"
+                entry["reaction"] = f"{held}; recovered after {cleared['lasted_s']:.3f} s"
             elif aborted is not None:
                 entry["reaction"] = f"held, then aborted at {aborted['t_s']:.3f} s ({aborted['condition']}): safe stop"
             else:
-                entry["reaction"] = "held all motion towards the patient until the run ended"
+                entry["reaction"] = f"{held} until the run ended"
         out.append(entry)
     return out
 
@@ -95,7 +99,7 @@ def build_report(config, seed: int, result, records: list[FaultRecord], truth: d
         "events": result.events,
         "units": {"length": "mm", "angle": "deg", "time": "s (simulated)"},
         "backends": {kind: getattr(config, kind).backend
-                     for kind in ("stereo", "leds", "polarizer", "robot", "watchdog", "tof")
+                     for kind in ("stereo", "leds", "polarizer", "robot", "watchdog", "tof", "swir_tof")
                      if getattr(config, kind) is not None},
     }
 

@@ -21,6 +21,13 @@ CONDITIONS = {
     "exposure_saturated": "too many saturated pixels to measure the needle",
     "pose_mismatch": "open-loop (encoder) and vision needle poses disagree",
     "arm_moved": "the arm moved in the images since the site was chosen",
+    # paper 1's localisation rig
+    "swir_dark": "the SWIR frame is dark (the LEDs give no light)",
+    "tof_saturated": "too many TOF pixels with a saturated tap",
+    "frames_unsynchronised": "the SWIR and TOF triggers of a pair are further apart than the sync tolerance",
+    "hand_moved": "the hand moved between the frames of one acquisition",
+    "calibration_stale": "the SWIR-TOF registration no longer matches the rig",
+    "flying_pixels": "TOF pixels at the limb's edge mix limb and table (excluded from the map)",
 }
 #: The condition each fault kind shows up as.
 FAULT_CONDITIONS = {

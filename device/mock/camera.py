@@ -17,8 +17,9 @@ from __future__ import annotations
 import numpy as np
 
 from device.clock import SimClock
-from device.config import StereoSettings
+from device.config import CameraSettings
 from device.hal import DeviceTimeout, Frame, StereoCalibration, StereoFrames, TriggerMode
+from render.camera_views import scaled_camera
 from render.capture import camera_sensor, quadrature_bands, scene_led_spectrum
 from render.sensors import band_weights, digitise
 from render.sensors.sensor import falloff_map
@@ -55,6 +56,11 @@ class CameraFaults:
         self.timeout_until = -np.inf
         self.saturate_until = -np.inf
         self.dropped_log: list[float] = []  # when each dropped frame was due
+        # a TOF camera's own: flying pixels at the limb edge, a trigger lagging its rig's
+        self.multipath_until = -np.inf
+        self.skew_until = -np.inf
+        self.skew_s = 0.0
+        self.skew_offset_mm: tuple[float, float, float] | None = None  # the hand's move during the lag
 
     def check(self, clock: SimClock, timeout_s: float, name: str) -> None:
         """Raise DeviceTimeout (after waiting `timeout_s`) when a timeout or dropped frame applies."""
@@ -69,11 +75,13 @@ class CameraFaults:
 
 
 class MockCamera:
-    """Implements `device.hal.Camera` for one posed scene camera."""
+    """Implements `device.hal.Camera` for one posed scene camera. Without a polariser the scene's
+    camera polariser stays; without a robot no needle is drawn; a `scale` in the settings below 1
+    renders that fraction of the sensor's pixels per side (the sensor's optics, larger pixels)."""
 
-    def __init__(self, clock: SimClock, world: World, leds: MockLedDriver, polarizer: MockPolarizer, robot: MockRobot,
-                 camera_name: str, settings: StereoSettings, cache: RenderCache, noise_seed: int,
-                 frames: FrameCache | None = None) -> None:
+    def __init__(self, clock: SimClock, world: World, leds: MockLedDriver, polarizer: MockPolarizer | None,
+                 robot: MockRobot | None, camera_name: str, settings: CameraSettings, cache: RenderCache,
+                 noise_seed: int, frames: FrameCache | None = None) -> None:
         self.clock = clock
         self.world = world
         self.leds = leds
@@ -90,10 +98,11 @@ class MockCamera:
         if camera_name not in names:
             raise ValueError(f"stereo.pair: the scene has no camera {camera_name!r} (cameras: {names})")
         self.index = names.index(camera_name)
-        full = world.rest_scene.all_cameras()[self.index]
+        self.scale = float(getattr(settings, "scale", 1.0))
+        full = self._scaled(world.rest_scene.all_cameras()[self.index])
         self.full_camera = full
         self.roi = check_roi(settings.roi_px or (0, 0, full.width_px, full.height_px), full.width_px, full.height_px,
-                             "stereo.roi_px")
+                             "roi_px")
         self._states: dict[tuple, tuple] = {}
         self.exposure_s = settings.exposure_s or full.exposure_s
         self.gain = settings.gain
@@ -106,6 +115,16 @@ class MockCamera:
                                          len(world.rest_scene.render.bands_nm))
         self._sensor.emva.check_exposure(self.exposure_s, self.gain)
         self._electrons = self._electron_map()
+
+    def _scaled(self, camera):
+        return scaled_camera(camera, self.scale)
+
+    def polarizer_angle_deg(self) -> float | None:
+        """The camera polariser's angle now (None: no rotatable polariser, the scene's stays)."""
+        return None if self.polarizer is None else self.polarizer.true_angle_deg()
+
+    def needle_state(self) -> np.ndarray | None:
+        return None if self.robot is None else self.robot.needle_state()
 
     # -- settings ---------------------------------------------------------------------------------
     def open(self) -> None:
@@ -176,16 +195,17 @@ class MockCamera:
         pattern = self.leds.channel_scale()
         peak = float(pattern.max()) if pattern.size else 0.0
         relative = pattern / peak if peak > 0 else pattern
+        angle = self.polarizer_angle_deg()
         key = (tuple(np.round(self.world.arm_offset_mm, 9)), tuple(np.round(relative, 9)),
-               round(self.polarizer.true_angle_deg(), 9))
+               None if angle is None else round(angle, 9))
         if key not in self._states:
-            scene, _ = lit_scene(self.world.scene(), relative if peak > 0 else np.ones_like(relative),
-                                 self.polarizer.true_angle_deg())
-            camera = roi_camera(scene.all_cameras()[self.index], self.roi)
+            scene, _ = lit_scene(self.world.scene(), relative if peak > 0 else np.ones_like(relative), angle)
+            camera = roi_camera(self._scaled(scene.all_cameras()[self.index]), self.roi)
             entry = None
             if peak > 0:
                 entry = self.cache.get(scene, camera, self.bands_nm, self.settings.spp,
-                                       render_seed(self.settings.render_seed, self.index))
+                                       render_seed(self.settings.render_seed, self.index),
+                                       estimator=self.settings.estimator)
             lights = array_lights(scene) if scene.leds else None
             self._states[key] = (scene.geometry(), lights, camera, entry)
         geometry, lights, camera, entry = self._states[key]
@@ -196,6 +216,8 @@ class MockCamera:
         _, geometry, lights, camera, entry, scale = self.state()
         if entry is None:
             return np.zeros((len(self.bands_nm), camera.height_px, camera.width_px))
+        if self.robot is None:
+            return entry.radiance.astype(np.float64) * scale
         hub, tip = self.world.to_arm(self.robot.needle_state())
         bands = [composite_needle(band, geometry, lights, camera, hub, tip, self.robot.settings.needle_diameter_mm,
                                   self.robot.settings.needle_diffuse_albedo, NEEDLE_SUPERSAMPLE) for band in entry.radiance]
@@ -215,8 +237,9 @@ class MockCamera:
         noise and digitisation of `render.sensors.digitise`."""
         exposure, gain = self.effective_settings()
         self.frame_id += 1
-        key = (self.index, self.state()[0], tuple(np.round(self.robot.needle_state().ravel(), 6)), exposure, gain,
-               self.roi, self.noise_seed, self.frame_id)
+        needle = self.needle_state()
+        key = (self.index, self.state()[0], None if needle is None else tuple(np.round(needle.ravel(), 6)), exposure,
+               gain, self.roi, self.noise_seed, self.frame_id)
         cached = None if self.frames is None else self.frames.get(key)
         if cached is None:
             mean = np.einsum("bhw,bhw->hw", self.radiance(), self._electrons) * exposure
@@ -228,7 +251,8 @@ class MockCamera:
         dn, saturated_fraction = cached
         return Frame(dn, trigger_s + exposure, self.frame_id, exposure, gain, self.roi,
                      self._sensor.emva.temperature_c, saturated_fraction, self._sensor.emva.max_dn,
-                     {"camera": self.name, "bands_nm": list(map(float, self.bands_nm))})
+                     {"camera": self.name, "bands_nm": list(map(float, self.bands_nm)),
+                      "estimator": self.settings.estimator, "spp": self.settings.spp})
 
     def next_trigger_s(self) -> float:
         return max(self.clock.now, self.last_trigger_s + self.frame_period_s())
@@ -249,7 +273,7 @@ class MockCamera:
         return frame
 
     def pose_device(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(K, dist, R, t) of the ROI camera in the device frame (the rest scene's rig)."""
+        """(K, dist, R, t) of the ROI camera (at the render scale) in the device frame (the rest scene's rig)."""
         camera = roi_camera(self.full_camera, self.roi)
         rot, trans = camera.extrinsics()
         return camera.intrinsic_matrix(), camera.distortion_coefficients(), rot, trans

@@ -1,7 +1,8 @@
 """Applies scheduled faults to the mock devices at their simulated times and records them.
 
 Device names: `stereo` (the rig's trigger; for saturation both cameras), a camera's name (e.g.
-`stereo_left`), `leds`, `polarizer`, `robot`, `watchdog`-less; `patient` for arm moves.
+`stereo_left`), `leds`, `polarizer`, `robot`, `watchdog`-less; `patient` for arm moves; for paper
+1's rig `swir_tof` (its trigger and its stored registration), `swir` and `tof`.
 """
 from __future__ import annotations
 
@@ -33,7 +34,9 @@ class FaultInjector:
             raise ValueError(f"faults ({fault.kind} at {fault.at_s:g} s).device: must be one of {sorted(self.devices)}, "
                              f"got {fault.device!r}")
         needs = {"frame_drop": "faults", "camera_timeout": "faults", "saturated_exposure": "faults",
-                 "encoder_slip": "slip", "led_over_temperature": "warm_heatsink", "disconnect": "link"}[fault.kind]
+                 "encoder_slip": "slip", "led_over_temperature": "warm_heatsink", "disconnect": "link",
+                 "timing_skew": "set_integration_time", "tof_multipath": "set_integration_time",
+                 "stale_calibration": "make_stale"}[fault.kind]
         if not hasattr(device, needs):
             raise ValueError(f"faults ({fault.kind} at {fault.at_s:g} s).device: {fault.device!r} cannot take a {fault.kind} fault")
         return device
@@ -74,6 +77,17 @@ class FaultInjector:
             target.warm_heatsink(fault.rise_c)
         elif kind == "arm_move":
             target.move_arm(fault.offset_mm)
+        elif kind == "timing_skew":
+            target.faults.skew_until = max(target.faults.skew_until, now + fault.duration_s)
+            target.faults.skew_s = fault.skew_s
+            target.faults.skew_offset_mm = fault.offset_mm
+            self._clear_later(record, fault.duration_s)
+        elif kind == "tof_multipath":
+            target.faults.multipath_until = max(target.faults.multipath_until, now + fault.duration_s)
+            self._clear_later(record, fault.duration_s)
+        elif kind == "stale_calibration":
+            target.make_stale(fault.shift_px, fault.rotation_deg)
+            record.notes.append(f"the stored registration is off by {list(fault.shift_px)} px, {fault.rotation_deg:g} deg")
 
     def finish(self, end_s: float) -> None:
         """Close the records at the end of a run: frame drops clear when their frames were lost."""

@@ -3,10 +3,11 @@
 Rendering takes seconds to minutes per frame, so a mock camera never renders the same thing twice:
 results are kept in memory, looked up in the renders shipped with the package (`cache/`, made by
 `veinbench device cache`), then in an optional folder, and only rendered (through
-`render.image.CameraRenderer`) when none has them. Every entry is keyed by a SHA-256 of what
+`render.estimators.camera_renderer`, by the estimator the device settings name: `kernel` for the
+shipped presets, whose table budgets are the scene's `render.kernel`) when none has them. Every entry is keyed by a SHA-256 of what
 determines the radiance (the scene's tissue, veins, LEDs and render settings, the optical
 coefficients of every region at every band; the camera's pose, intrinsics, distortion and
-polariser), the bands (nm), the samples per pixel and the seed, so a
+polariser), the bands (nm), the samples per pixel, the seed and the estimator, so a
 changed scene, LED setting, polariser or ROI is a different entry, while an exposure change is not. Radiance is W m⁻² sr⁻¹ for
 every LED at its scene intensity (`render.image.BandImage.radiance`).
 
@@ -31,6 +32,12 @@ __all__ = ["CachedRender", "RENDER_ENV", "RenderCache", "SHIPPED_CACHE_DIR", "St
 
 #: Renders shipped with the package (committed), looked up before rendering.
 SHIPPED_CACHE_DIR = Path(__file__).parent / "cache"
+#: How a kernel TOF render's radiance (the dc of the taps) is made: the kernel estimator's
+#: modulated render returns Re(phasor) as its radiance (~0.85 x the dc on skin at 850 nm, 20 MHz),
+#: so the dc comes from a second, unmodulated render with the same tables' seeds.
+TOF_KERNEL_DC = "unmodulated render"
+#: Image estimators a render may be made with (`render.estimators`).
+ESTIMATOR_NAMES = ("kernel", "reference")
 #: Environment variable: "0" makes a missing render an error (`StaleRenderCache`).
 RENDER_ENV = "VEINBENCH_DEVICE_RENDER"
 
@@ -71,10 +78,13 @@ _RENDER_IGNORED = ("spp", "seed")
 _CAMERA_IGNORED = ("name", "exposure_s", "sensor", "filter")
 
 
-def render_key(scene, camera, bands_nm, spp: int, seed: int, tof: TofLighting | None = None) -> str:
+def render_key(scene, camera, bands_nm, spp: int, seed: int, tof: TofLighting | None = None,
+               estimator: str = "reference") -> str:
     """Hex SHA-256 of everything that determines the rendered radiance of `camera` in `scene`,
     including the optical coefficients `materials` gives each region at each band (so a changed
-    tissue model is a different entry too), and the TOF lighting when given."""
+    tissue model is a different entry too), the TOF lighting when given, and the image estimator
+    (`render.estimators`; the kernel's table budgets are the scene's `render.kernel`, part of the
+    scene's entry)."""
     from render.scene_optics import region_coefficients
 
     scene_data = {k: v for k, v in scene.model_dump(mode="json").items() if k not in _SCENE_IGNORED}
@@ -88,6 +98,10 @@ def render_key(scene, camera, bands_nm, spp: int, seed: int, tof: TofLighting | 
         "spp": int(spp),
         "seed": int(seed),
     }
+    if estimator != "reference":  # reference keys stay those of the renders made before estimators had names
+        payload["estimator"] = estimator
+        if tof is not None:
+            payload["tof_dc"] = TOF_KERNEL_DC
     if tof is not None:
         payload["tof"] = asdict(tof)
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
@@ -117,12 +131,15 @@ class RenderCache:
         return None if folder is None else folder / f"{key[:24]}.npz"
 
     def get(self, scene, camera, bands_nm, spp: int, seed: int, progress: bool = False,
-            tof: TofLighting | None = None) -> CachedRender:
+            tof: TofLighting | None = None, estimator: str = "reference") -> CachedRender:
         """The render of `camera` (a posed `scenes.Camera`) in `scene` at `bands_nm` (lit by its own
-        modulated source, with phasors, when `tof` is given)."""
-        if spp < 2:
+        modulated source, with phasors, when `tof` is given) by the named image estimator
+        (`spp`: paths per pixel for `reference`, sub-pixel samples for `kernel`)."""
+        if estimator not in ESTIMATOR_NAMES:
+            raise ValueError(f"estimator: must be one of {list(ESTIMATOR_NAMES)}, got {estimator!r}")
+        if spp < (2 if estimator == "reference" else 1):
             raise ValueError(f"spp: must be >= 2 samples per pixel, got {spp}")
-        key = render_key(scene, camera, bands_nm, spp, seed, tof)
+        key = render_key(scene, camera, bands_nm, spp, seed, tof, estimator)
         if key in self._memory:
             return self._memory[key]
         for folder in (self.shipped, self.directory):
@@ -136,7 +153,7 @@ class RenderCache:
             raise StaleRenderCache(
                 f"no shipped render of camera {camera.name!r} for this scene state ({key[:12]}): the scene, the "
                 f"tissue optics or the device preset changed; run `veinbench device cache PRESET` to remake them")
-        entry = self._render(scene, camera, bands_nm, spp, seed, progress, tof)
+        entry = self._render(scene, camera, bands_nm, spp, seed, progress, tof, estimator)
         self.renders += 1
         self._memory[key] = entry
         path = self._path(self.directory, key)
@@ -164,21 +181,32 @@ class RenderCache:
         os.replace(tmp, path)
 
     @staticmethod
-    def _render(scene, camera, bands_nm, spp: int, seed: int, progress: bool, tof: TofLighting | None) -> CachedRender:
+    def _render(scene, camera, bands_nm, spp: int, seed: int, progress: bool, tof: TofLighting | None,
+                estimator: str) -> CachedRender:
         from render.capture import tof_renderer
-        from render.image import CameraRenderer
+        from render.estimators import camera_renderer
         from render.provenance import code_version
 
         bands = np.atleast_1d(np.asarray(bands_nm, float))
         if tof is None:
-            renderer = CameraRenderer(scene, camera)
+            renderer = camera_renderer(scene, camera, estimator)
         else:
             renderer = tof_renderer(scene, camera, tof.radiant_intensity_w_sr, tof.half_angle_deg,
-                                    tof.modulation_frequency_hz)
-        images = [renderer.render_band(float(b), spp=spp, seed=s, progress=progress)
-                  for b, s in zip(bands, _band_seeds(seed, len(bands)))]
-        metadata = {"camera": camera.name, "spp": int(spp), "seed": int(seed), "code_version": code_version(),
-                    "seconds": float(sum(im.stats["seconds"] for im in images)), "unit": "W m^-2 sr^-1"}
-        stack = lambda name: np.stack([getattr(im, name) for im in images]).astype(np.float32)  # noqa: E731
+                                    tof.modulation_frequency_hz, estimator)
+        seeds = _band_seeds(seed, len(bands))
+        images = [renderer.render_band(float(b), spp=spp, seed=s, progress=progress) for b, s in zip(bands, seeds)]
+        metadata = {"camera": camera.name, "estimator": estimator, "spp": int(spp), "seed": int(seed),
+                    "code_version": code_version(), "seconds": float(sum(im.stats["seconds"] for im in images)),
+                    "unit": "W m^-2 sr^-1"}
+        dc_images = images
+        if tof is not None and estimator != "reference":
+            plain = tof_renderer(scene, camera, tof.radiant_intensity_w_sr, tof.half_angle_deg, 0.0, estimator)
+            dc_images = [plain.render_band(float(b), spp=spp, seed=s, progress=progress) for b, s in zip(bands, seeds)]
+            metadata["seconds"] += float(sum(im.stats["seconds"] for im in dc_images))
+            metadata["tof_dc"] = TOF_KERNEL_DC
+        kernel = getattr(scene.render, "kernel", None)
+        if estimator == "kernel" and kernel is not None:
+            metadata["kernel_settings"] = kernel.model_dump(mode="json")
+        stack = lambda name, ims=images: np.stack([getattr(im, name) for im in ims]).astype(np.float32)  # noqa: E731
         phasors = (stack("phasor_re"), stack("phasor_im")) if tof is not None else ()
-        return CachedRender(bands, stack("radiance"), stack("stderr"), metadata, *phasors)
+        return CachedRender(bands, stack("radiance", dc_images), stack("stderr", dc_images), metadata, *phasors)

@@ -14,13 +14,18 @@ samples one after another, then reads out and transfers 6 bytes per pixel. Frame
 noise from `default_rng([noise_seed, k])`. Faults are `MockCamera`'s (`CameraFaults`, `Link`):
 dropped frames and timeouts make `grab` raise `DeviceTimeout` after the timeout, a disconnect
 cuts the link, saturated exposure pins the integration time at 4× the set one (within the
-sensor's longest).
+sensor's longest); and its own: multipath (`tof_multipath`: pixels at the limb's silhouette mix
+the limb's and the table's returns, their distances a blend of the two: flying pixels), and a
+trigger lagging the rig's
+(`timing_skew`, see `device.mock.swir_tof`). Every frame's truth (which pixels a fault corrupted,
+which taps saturated) is kept in `truth` by frame id, out of the procedure's sight.
 """
 from __future__ import annotations
 
 import math
 
 import numpy as np
+from scipy.ndimage import binary_dilation, maximum_filter, minimum_filter
 
 from device.clock import SimClock
 from device.config import TofSettings
@@ -37,6 +42,15 @@ __all__ = ["MockTofCamera", "BYTES_PER_PIXEL"]
 
 #: Distance, amplitude and confidence images, uint16 each (research/sensors.md §2 [R1]).
 BYTES_PER_PIXEL = 6
+#: Largest relative excess of a kernel render's |phasor| over its dc (from the unmodulated render)
+#: scaled back: float32 storage and the two renders' table noise (measured: < 4e-5).
+KERNEL_PHASOR_SLACK = 1e-3
+#: Speed of light, mm/s.
+C_MM_S = 299_792_458e3
+#: A pixel whose 3x3 neighbourhood spans more (noise-free) distance than this sees the limb's edge (mm).
+EDGE_JUMP_MM = 15.0
+#: Pixels (TOF px) on either side of the edge a multipath fault corrupts.
+MULTIPATH_BAND_PX = 1
 
 
 class MockTofCamera:
@@ -62,6 +76,7 @@ class MockTofCamera:
         self.bands_nm = quadrature_bands(sensor.illumination.spectrum, sensor.filter, sensor.emva.qe,
                                          len(world.rest_scene.render.bands_nm))
         self._renders: dict[tuple, CachedRender] = {}
+        self.truth: dict[int, dict] = {}
         self.frame_id = 0
         self.integration_s = self._snap_integration(settings.integration_time_s or cameras[self.name].exposure_s,
                                                     "tof.integration_time_s")
@@ -140,7 +155,7 @@ class MockTofCamera:
                                    self.modulation_frequency_hz)
             self._renders[key] = self.cache.get(scene, scene.all_cameras()[self.index], self.bands_nm,
                                                 self.settings.spp, render_seed(self.settings.render_seed, self.index),
-                                                tof=lighting)
+                                                tof=lighting, estimator=self.settings.estimator)
         return self._renders[key]
 
     def capture(self, trigger_s: float) -> TofFrame:
@@ -150,17 +165,58 @@ class MockTofCamera:
         entry = self.render()
         self.frame_id += 1
         dc = entry.radiance.astype(np.float64)
-        capped = [cap_phasor(d, r, i) for d, r, i in zip(dc, entry.phasor_re.astype(np.float64),
-                                                          entry.phasor_im.astype(np.float64))]
+        capped = [self._cap(d, r, i) for d, r, i in zip(dc, entry.phasor_re.astype(np.float64),
+                                                        entry.phasor_im.astype(np.float64))]
         rng = np.random.default_rng([self.noise_seed, self.frame_id])  # fresh noise, reproducible per frame
         raw = self._sensor.measure(dc, np.stack([c[0] for c in capped]), np.stack([c[1] for c in capped]),
                                    self.bands_nm, self._sensor.nearest_integration_register(integration), rng)
         metadata = {"camera": self.name, "sensor": self._sensor.name, "bands_nm": list(map(float, self.bands_nm)),
                     "integration_register": raw.metadata["integration_register"],
-                    "unambiguous_range_mm": raw.metadata["unambiguous_range_mm"], "spp": self.settings.spp}
-        return TofFrame(raw.distance_mm, raw.amplitude_dn, raw.confidence, raw.xyz_mm,
+                    "unambiguous_range_mm": raw.metadata["unambiguous_range_mm"], "spp": self.settings.spp,
+                    "estimator": self.settings.estimator, "acquisition_s": self.acquisition_s()}
+        distance, xyz = raw.distance_mm, raw.xyz_mm
+        corrupted = np.zeros(distance.shape, bool)
+        if self.clock.now < self.faults.multipath_until:
+            distance, xyz, corrupted = self._flying_pixels(distance, xyz, self._render_distance_mm(entry), rng)
+        self.truth[self.frame_id] = {"trigger_s": trigger_s, "arm_offset_mm": self.world.arm_offset_mm.tolist(),
+                                     "corrupted": corrupted, "saturated": np.asarray(raw.saturated, bool)}
+        return TofFrame(distance, raw.amplitude_dn, raw.confidence, xyz,
                         trigger_s + self.acquisition_s(), self.frame_id, self.modulation_frequency_hz, integration,
                         float(np.mean(raw.saturated)), metadata)
+
+    def _cap(self, dc: np.ndarray, re: np.ndarray, im: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`render.capture.cap_phasor`; for a kernel render (its dc from a second, unmodulated
+        render) also |P| scaled to the dc where it exceeds it by up to `KERNEL_PHASOR_SLACK`."""
+        re, im = cap_phasor(dc, re, im)
+        if self.settings.estimator == "kernel":
+            magnitude = np.hypot(re, im)
+            over = (magnitude > dc) & (magnitude <= dc * (1 + KERNEL_PHASOR_SLACK))
+            scale = np.where(over, dc / np.where(over, magnitude, 1.0), 1.0)
+            re, im = re * scale, im * scale
+        return re, im
+
+    def _render_distance_mm(self, entry: CachedRender) -> np.ndarray:
+        """The noise-free distance of the render (phase of the band-summed phasor), mm."""
+        phase = np.angle(entry.phasor_re.astype(np.float64).sum(axis=0) + 1j * entry.phasor_im.astype(np.float64).sum(axis=0))
+        return np.mod(phase, 2 * np.pi) * C_MM_S / (4 * np.pi * self.modulation_frequency_hz)
+
+    @staticmethod
+    def _flying_pixels(distance: np.ndarray, xyz: np.ndarray, true_mm: np.ndarray, rng: np.random.Generator
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Multipath at the limb's edge: every pixel within `MULTIPATH_BAND_PX` of a jump of the
+        noise-free distance `true_mm` gets a blend (uniform weight in [0.2, 0.8]) of the nearest and
+        farthest true distance of its 5x5 neighbourhood, along its own ray. Returns (distance, xyz,
+        corrupted mask)."""
+        finite = np.where(np.isfinite(distance), distance, np.nan)
+        near = minimum_filter(true_mm, size=5)
+        far = maximum_filter(true_mm, size=5)
+        jump = (maximum_filter(true_mm, size=3) - minimum_filter(true_mm, size=3)) > EDGE_JUMP_MM
+        band = binary_dilation(jump, iterations=MULTIPATH_BAND_PX) & np.isfinite(finite)
+        weight = rng.uniform(0.2, 0.8, distance.shape)
+        blended = np.where(band, near + weight * (far - near), distance)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ratio = np.where(band, blended / distance, 1.0)
+        return blended.astype(distance.dtype), (xyz * ratio[..., None]).astype(xyz.dtype), band
 
     def grab(self, timeout_s: float) -> TofFrame:
         """The next frame; DeviceTimeout after `timeout_s` (dropped frame, timeout fault, or a

@@ -8,11 +8,16 @@ scene: chen2013-forearm-acf
 scene_overrides:
   render.bands_nm: [940.0]  # one band at the LED peak (the monochromatic limit of the 40 nm LED)
   render.similarity: true   # similarity relation: ~10x faster walks (error measured in tests/render)
+  # kernel estimator tables at a quarter of the default budget: ~0.2 % kernel and ~0.3 % profile
+  # noise per pixel, below the Firefly's shot noise (~1 % at 60 % of full well) and the 3-4 % vein shadows
+  render.kernel.kernel_photons: 500000
+  render.kernel.profile_photons_per_bin: 4000
 stereo:
   backend: mock
   pair: stereo
   roi_px: [280, 160, 192, 160]  # centred 192 x 160 px window: 72 x 60 mm of the arm at 249 mm
-  spp: 384
+  estimator: kernel            # render.estimators: tables of the skin (spp = sub-pixel samples)
+  spp: 4
   render_seed: 0
   gain: 1.0
 leds:
