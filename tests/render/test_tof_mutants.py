@@ -40,7 +40,7 @@ def test_confidence_is_one_half_where_the_depth_noise_equals_its_scale(tof):
     """confidence = 1/(1 + (σ/σc)²): 1 for a noiseless pixel, ½ at σ = σc, → 0 for a noisy one;
     checked against the frame's own σ estimate over a range of brightness."""
     shape = (tof.camera.height, tof.camera.width)
-    radiance = np.geomspace(1e-4, 1.5, shape[1])[None, :].repeat(shape[0], 0)
+    radiance = np.geomspace(1e-7, 1.5, shape[1])[None, :].repeat(shape[0], 0)
     phase = 2 * math.pi * tof.modulation_frequency_hz / 2.99792458e11 * 2000.0
     frame = tof.measure(radiance, radiance * math.cos(phase), radiance * math.sin(phase), [850.0], 30,
                         np.random.default_rng(3))
@@ -83,3 +83,55 @@ def test_a_histogram_and_edges_that_do_not_match_name_both_counts(tof):
 
     with pytest.raises(ValueError, match=r"bin_edges_mm must be 4 increasing path lengths \(mm\) for 3 bins"):
         phasors_from_transient(np.ones(3), np.array([1.0, 2.0]), tof.modulation_frequency_hz)
+
+
+def flat(tof, radiance, distance_mm=1000.0):
+    shape = (tof.camera.height, tof.camera.width)
+    dc = np.full(shape, radiance)
+    phase = 2 * math.pi * tof.modulation_frequency_hz / 2.99792458e11 * 2 * distance_mm
+    return dc, dc * math.cos(phase), dc * math.sin(phase)
+
+
+def test_the_depth_noise_estimate_holds_where_read_noise_dominates(tof):
+    """A dim wall (read variance 2K²σ_d² ≈ 650 DN² against ≈ 440 DN² of shot noise per tap pair):
+    the per-pixel σ estimate still predicts the scatter of the measured depth about the truth
+    (test_tof.py checks it on bright walls, where the read term hardly counts)."""
+    frame = tof.measure(*flat(tof, 3e-3), [850.0], 30, np.random.default_rng(21))
+    block = np.s_[30:114, 40:136]
+    z = (frame.distance_mm[block] - 1000.0) / frame.depth_sigma_mm[block]
+    assert abs(z.mean()) < 4 / math.sqrt(z.size)
+    assert z.std() == pytest.approx(1.0, abs=0.04)
+
+
+def test_without_cos4_falloff_a_flat_wall_gives_the_same_amplitude_in_the_corner(tof):
+    """cos⁴ falloff off: every pixel of a uniform wall collects alike; on: the corner amplitude is
+    cos⁴ of its ray's angle times the centre's."""
+    from render.sensors import pixel_rays
+
+    off = type(tof).model_validate({**tof.model_dump(), "optics": {**tof.optics.model_dump(), "cos4_falloff": False}})
+    dc, re, im = flat(tof, 0.05)
+    corner, centre = np.s_[:12, :12], np.s_[66:78, 82:94]
+    frames = {name: cam.measure(dc, re, im, [850.0], 30, np.random.default_rng(22)) for name, cam in
+              (("off", off), ("on", tof))}
+    for name, expected in (("off", 1.0), ("on", float(np.mean(pixel_rays(tof.camera)[corner][..., 2] ** 4)))):
+        a = frames[name].amplitude_dn
+        ratio = a[corner].mean() / a[centre].mean()
+        se = ratio * math.hypot(a[corner].std() / a[corner].mean(), a[centre].std() / a[centre].mean()) / 12
+        assert ratio == pytest.approx(expected, abs=4 * se + 0.01 * expected)
+    assert not frames["off"].saturated.any()
+    assert np.all(frames["off"].confidence > 0)
+
+
+def test_negative_dc_is_refused(tof):
+    """dc is a sum of radiance weights: any negative value is refused."""
+    dc, re, im = flat(tof, 0.01)
+    dc = dc.copy()
+    dc[3, 4] = -1e-3
+    with pytest.raises(ValueError, match="dc must be >= 0"):
+        tof.measure(dc, re * 0, im * 0, [850.0], 30, np.random.default_rng(0))
+
+
+def test_the_modulation_frequency_in_hz_is_exactly_the_mhz_setting(tof):
+    """30 MHz is 3e7 Hz, and d_max = c/(2f) = 4996.54 mm (SR4000 manual: 5.0 m)."""
+    assert tof.modulation_frequency_hz == 30e6
+    assert tof.unambiguous_range_mm == pytest.approx(2.99792458e11 / 6e7, rel=1e-15)
