@@ -60,8 +60,9 @@ class Paper1Settings:
 
     scenes: tuple[str, ...] = PAPER1_SCENES
     swir_scale: float = 1.0
-    #: The kernel estimator's budgets for the SWIR and TOF frames.
-    kernel: KernelSettings = KernelSettings()
+    #: The kernel estimator's budgets for the SWIR and TOF frames: a quarter of the default photons
+    #: (~0.2 % render noise per SWIR pixel, below the GoldEye's shot noise).
+    kernel: KernelSettings = KernelSettings(kernel_photons=500_000, profile_photons_per_bin=4_000)
     tof_exposure_s: float = 0.0013
     registration_pairs: int = 100
     picking_sigma_px: float = 0.5

@@ -11,8 +11,9 @@ of the stereo pair at `scale` of its resolution; clean frames with and without v
 kernel tables (budgets `kernel`) in the monochromatic limit (one band at the LED peak;
 `twin_render`); an auto-exposure capped at the frame time (dark skin and blue light get fewer
 electrons, not a longer exposure) and the sensor model; `chen2013` with its pixel lengths (set for
-the full 752×480 frame) times `scale`; the scoring ROI is the skin eroded by `roi_erosion_mm` (the
-limb's grazing edges).
+the full 752×480 frame) times `scale`, run and scored inside the skin eroded by `roi_erosion_mm` (the limb's silhouette, which
+the chain's difference of Gaussians turns into the frame's strongest ridge: the paper's frames were
+filled by the forearm).
 """
 from __future__ import annotations
 
@@ -47,14 +48,15 @@ class Paper2Settings:
 
     scene: str = "chen2013-forearm-acf"
     scale: float = 0.25
-    #: The kernel estimator's budgets: a fifth of the default kernel and half the profile photons
-    #: (~0.15 % render noise per pixel at 940 nm on these 188×120 px frames, below the sensor's).
-    kernel: KernelSettings = KernelSettings(kernel_photons=400_000, profile_photons_per_bin=8_000)
+    #: The kernel estimator's budgets: a twentieth of the default kernel photons, an eighth of the
+    #: profile photons and 0.5 mm between shadow-profile depths (render noise ~0.3-0.4 % per pixel
+    #: at 940 nm, a quarter of the sensor's ~1.3 % shot noise at the frames' ~6000 e- per pixel).
+    kernel: KernelSettings = KernelSettings(kernel_photons=100_000, profile_photons_per_bin=2_000, depth_step_mm=0.5)
     nir_nm: float = 940.0
     visible_nm: float = 470.0
     visible_filter_fwhm_nm: float = 50.0
     capsule_step_mm: float = 5.0
-    roi_erosion_mm: float = 3.0
+    roi_erosion_mm: float = 6.0
     max_exposure_s: float = 1 / 60
     population: PopulationSpec = field(default_factory=PopulationSpec)
     rule: DetectionRule = field(default_factory=DetectionRule)
@@ -154,7 +156,7 @@ def image_subject(scene: Scene, band_nm: float, settings: Paper2Settings, seed: 
     mm = pixel_footprint_mm(camera, truth)
     roi = ndimage.binary_erosion(truth.roi, iterations=max(1, int(round(settings.roi_erosion_mm / mm))))
     detector = device_detector(settings.scale)
-    found, chance = detector(image, truth.roi), detector(free_image, truth.roi)
+    found, chance = detector(image, roi), detector(free_image, roi)
     segmented = segmented_path_mm(scene, camera, found.centreline & roi, roi, mm, settings.segmentation)
     by_chance = segmented_path_mm(scene, camera, chance.centreline & roi, roi, mm, settings.segmentation)
     emva = camera_sensor(scene, camera).emva

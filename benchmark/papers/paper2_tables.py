@@ -12,7 +12,7 @@ import numpy as np
 import statsmodels.api as sm
 from statsmodels.stats.contingency_tables import mcnemar
 
-__all__ = ["BMI_GROUPS", "FITZPATRICK_GROUPS", "PAPER2_REFERENCE", "detected_count", "path_length_ratio",
+__all__ = ["OUTCOMES", "BMI_GROUPS", "FITZPATRICK_GROUPS", "PAPER2_REFERENCE", "detected_count", "path_length_ratio",
            "fractions", "group_labels", "group_fractions", "vein_counts", "regression", "nir_vs_visible", "contrast_sweep"]
 
 #: BMI groups (kg/m², [lo, hi)): the paper's Supplementary Fig. 5 uses 4 groups whose edges are only
@@ -31,9 +31,14 @@ PAPER2_REFERENCE = {
 }
 
 
-def detected_count(record: dict[str, Any], band: str) -> int:
-    """Number of the subject's veins detected in `band` (e.g. "940")."""
-    return sum(v["detected_mm"] > 0 for v in record["bands"][band]["veins"].values())
+#: The per-vein path lengths a subject record holds: segmented by the paper's chain (the headline),
+#: segmented on the vein-free twin's frame (chance), and the known-location observer's.
+OUTCOMES = ("detected_mm", "chance_mm", "observer_mm")
+
+
+def detected_count(record: dict[str, Any], band: str, key: str = "detected_mm") -> int:
+    """Number of the subject's veins detected in `band` (e.g. "940") by the `key` path (`OUTCOMES`)."""
+    return sum(v[key] > 0 for v in record["bands"][band]["veins"].values())
 
 
 def path_length_ratio(record: dict[str, Any], band: str, forearm_length_mm: float) -> float:
@@ -41,9 +46,10 @@ def path_length_ratio(record: dict[str, Any], band: str, forearm_length_mm: floa
     return sum(v["detected_mm"] for v in record["bands"][band]["veins"].values()) / forearm_length_mm
 
 
-def fractions(records: Sequence[dict[str, Any]], band: str) -> dict[str, float]:
-    """Fraction of subjects with at least 1, at least 2 and all veins detected, and the subject count."""
-    counts = np.array([detected_count(r, band) for r in records])
+def fractions(records: Sequence[dict[str, Any]], band: str, key: str = "detected_mm") -> dict[str, float]:
+    """Fraction of subjects with at least 1, at least 2 and all veins detected (by the `key` path),
+    and the subject count."""
+    counts = np.array([detected_count(r, band, key) for r in records])
     n_veins = len(records[0]["bands"][band]["veins"]) if records else 0
     if not len(counts):
         return {"at_least_1": math.nan, "at_least_2": math.nan, "all_3": math.nan, "n": 0}

@@ -124,6 +124,21 @@ def _fraction_rows(summary: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _outcome_rows(summary: dict[str, Any]) -> list[str]:
+    """Segmented, chance and observer fractions side by side per band (subjects with >= 1 / all veins)."""
+    outcomes = summary.get("outcomes")
+    if not outcomes:
+        return []
+    names = {"detected_mm": "paper's chain on the frame", "chance_mm": "same chain on the vein-free frame (chance)",
+             "observer_mm": "known-location observer"}
+    lines = ["| detection | 940 nm: ≥ 1 / ≥ 2 / all 3 | 470 nm: ≥ 1 / ≥ 2 / all 3 |", "|---|---:|---:|"]
+    for key, label in names.items():
+        cells = [" / ".join(fmt(outcomes[b][key][k], percent=True) for k in ("at_least_1", "at_least_2", "all_3"))
+                 for b in ("940", "470")]
+        lines.append(f"| {label} | {cells[0]} | {cells[1]} |")
+    return lines
+
+
 def _vein_rows(summary: dict[str, Any], n: int) -> list[str]:
     ref = PAPER2_REFERENCE["device_nir"]["vein_counts"]
     lines = ["| vein | paper: segmented, 940 nm (of 101) | synthetic 940 nm (of " + str(n) + ") | synthetic 470 nm |",
@@ -358,17 +373,23 @@ def readme(path: str | Path, paper1: dict[str, Any], paper2: dict[str, Any], con
         f"{s2['kernel']['profile_photons_per_bin']:,} photons per profile bin), auto-exposure capped at "
         f"{1000 * s2['max_exposure_s']:.1f} ms. The stereo pair's 3-D reconstruction is not run (twice the rendering).",
         "",
-        "**What counts as detected** (`benchmark/papers/vein_detection.py`). Running the paper's segmentation chain "
-        "on these renders measured the render noise and the limb's edges rather than the veins (during development "
-        "its skeleton covered the true vein lines about as often as the same lines in the vein-free twin image), so "
-        "detection is decided by a known-location observer from two rendered quantities: each vein's shadow "
-        "δ = 1 − Σ(with veins)/Σ(without) over the pixels that see it (± its Monte Carlo error), and in 1 cm steps "
-        "along its centreline (the phlebotomist's markers) the sensor noise at the device's full resolution. A step is "
-        f"detected when δ − {rule['mc_sigmas']:g} SE_MC ≥ max({100 * rule['min_contrast']:g} %, {rule['rose_k']:g} × "
-        "the photon-noise SE). The contrast threshold is the one free parameter (ASSUMPTION: skin texture and shading, "
-        "absent from our renders, hide fainter veins); `paper2_threshold.png` shows every outcome against it. "
-        "γ = detected path / forearm length "
-        f"({fmt(summary['forearm_length_mm'], 0)} mm).",
+        "**What counts as detected** (`benchmark/papers/vein_detection.py`), as the paper ran it: the paper's own "
+        "segmentation chain (`chen2013`: difference of Gaussians, low-pass, Hessian vesselness, matched line filter, "
+        "local contrast normalisation, Otsu, skeleton; its pixel lengths, set for the full frame, times the camera "
+        f"scale) runs on each exposed frame inside the skin eroded by {s2['roi_erosion_mm']:g} mm (the limb's "
+        "silhouette is the frame's strongest ridge; the paper's frames were filled by the forearm). In 1 cm steps "
+        "along each vein's true centreline (the phlebotomist's markers), a step counts as segmented when at least "
+        f"{100 * s2['segmentation']['min_fraction']:g} % of it lies within {s2['segmentation']['tolerance_mm']:g} mm "
+        "of the chain's skeleton; a vein is detected when any step is. The same chain on the frame of the vein-free "
+        "twin (same sensor noise) gives the chance level: what it 'finds' on those lines with no vein there. γ = "
+        f"segmented path / forearm length ({fmt(summary['forearm_length_mm'], 0)} mm). Until December 2026 these "
+        "tables came from a known-location observer instead, because frames rendered with the brute-force walk "
+        "carried more Monte Carlo noise than vein and the chain found the noise; that observer is kept for "
+        "comparison (next table): a step is detected when the rendered shadow δ = 1 − Σ(with veins)/Σ(without) "
+        f"minus {rule['mc_sigmas']:g} SE_MC reaches max({100 * rule['min_contrast']:g} %, {rule['rose_k']:g} × the "
+        "photon-noise SE).",
+        "",
+        *_outcome_rows(summary),
         "",
         "### Detection across the population (paper: Results and Supplementary Fig. 5d)",
         "",

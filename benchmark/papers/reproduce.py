@@ -24,7 +24,7 @@ from . import figures
 from .paper1 import Paper1Settings, run_paper1
 from .paper1_tables import table1, table2
 from .paper2 import Paper2Settings, base_scene, run_population
-from .paper2_tables import contrast_sweep, fractions, group_fractions, nir_vs_visible, regression, vein_counts
+from .paper2_tables import OUTCOMES, contrast_sweep, fractions, group_fractions, nir_vs_visible, regression, vein_counts
 from .population import PopulationSpec
 from .report import readme
 
@@ -51,7 +51,7 @@ def full_settings() -> Settings:
 
 def quick_settings() -> Settings:
     """A tiny run for tests (see the module docstring)."""
-    small = KernelSettings(kernel_photons=100_000, profile_photons_per_bin=2_000)
+    small = KernelSettings(kernel_photons=50_000, profile_photons_per_bin=1_000, depth_step_mm=0.5)
     paper1 = Paper1Settings(scenes=("fernandez2017-hand-dorsum",), swir_scale=0.25, kernel=small,
                             registration_pairs=30, control_points_per_scene=5)
     paper2 = Paper2Settings(scale=0.125, kernel=small, population=PopulationSpec(size=4))
@@ -63,6 +63,7 @@ def paper2_summary(records: list[dict[str, Any]], settings: Paper2Settings, fore
     bands = [f"{b:g}" for b in settings.bands_nm]
     return {
         "overall": {b: fractions(records, b) for b in bands},
+        "outcomes": {b: {key: fractions(records, b, key) for key in OUTCOMES} for b in bands},
         "groups": {b: group_fractions(records, b) for b in bands},
         "vein_counts": {b: vein_counts(records, b) for b in bands},
         "regression": {b: regression(records, b, forearm_length_mm) for b in bands},
