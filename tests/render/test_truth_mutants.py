@@ -1,0 +1,54 @@
+"""Ground-truth details checked against curves computed here (issue 16).
+
+The centreline mask is the image of the 3-D centreline through the distorted lens: it is compared
+with a dense sampling of the curve projected by OpenCV's model (cv2.projectPoints of 200 001 points
+along the vein), which is the definition, not the code's own piecewise drawing.
+"""
+import numpy as np
+
+import scenes
+from render.truth import calibration, centreline_mask, field_radius, project_points
+
+SR4000_DISTORTION = {"k1": -0.8259, "k2": 0.6561, "p1": 2.70e-6, "p2": -3.26e-5}
+
+
+def oblique_scene():
+    camera = {"name": "cam", "kind": "swir", "width_px": 64, "height_px": 48, "fx": 60.0, "fy": 60.0,
+              "cx": 31.5, "cy": 23.5, "sensor": "goldeye_p032", "exposure_s": 0.0033,
+              "position_mm": [40.0, -30.0, 60.0], "look_at_mm": [0.0, 0.0, 0.0], **SR4000_DISTORTION}
+    return scenes.Scene.from_data({
+        "name": "truth", "site": {"kind": "planar", "region": "forearm_anterior", "size_mm": [200.0, 200.0]},
+        "demographics": {"fitzpatrick": 3, "bmi": 30.0},
+        "veins": [{"name": "v", "points": [[-30.0, -80.0, 3.0], [10.0, 0.0, 3.5], [0.0, 80.0, 3.0]],
+                   "radius_mm": 0.5}],
+        "cameras": [camera],
+    })
+
+
+def test_the_centreline_mask_follows_the_distorted_curve_everywhere_in_view():
+    """Every marked pixel lies within 0.75 px of the curve, and every pixel whose centre the curve
+    passes within 0.2 px of is marked (test_truth.py checks only the first, within 1 px): guards the
+    splitting into pieces, the field test and the fixed-point drawing against dropping or moving
+    parts of a strongly distorted, oblique centreline."""
+    scene = oblique_scene()
+    cam = scene.cameras[0]
+    vein = scene.geometry().veins[0]
+    mask = centreline_mask(vein.points_mm, cam)
+    calib = calibration(cam)
+    pts = vein.points_mm
+    s = np.linspace(0, 1, 100_001)[:, None]
+    dense = np.concatenate([pts[0] + s * (pts[1] - pts[0]), pts[1] + s * (pts[2] - pts[1])])
+    cam_pts = dense @ calib["R"].T + calib["t"]
+    r = np.hypot(cam_pts[:, 0], cam_pts[:, 1]) / cam_pts[:, 2]
+    dense = dense[(cam_pts[:, 2] > 0) & (r <= field_radius(cam))]
+    curve = project_points(dense, calib)
+    curve = curve[(curve[:, 0] > -1) & (curve[:, 0] < 64) & (curve[:, 1] > -1) & (curve[:, 1] < 48)]
+    assert len(curve) > 1000
+    rows, cols = np.nonzero(mask)
+    gap = np.min(np.hypot(cols[:, None] - curve[None, ::10, 0], rows[:, None] - curve[None, ::10, 1]), axis=1)
+    assert gap.max() < 0.75
+    near = np.rint(curve).astype(int)
+    close = np.hypot(*(curve - near).T) < 0.2
+    inside = (near[:, 0] >= 0) & (near[:, 0] < 64) & (near[:, 1] >= 0) & (near[:, 1] < 48)
+    hit = near[close & inside]
+    assert len(hit) > 100 and mask[hit[:, 1], hit[:, 0]].all()
