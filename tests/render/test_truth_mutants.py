@@ -52,3 +52,35 @@ def test_the_centreline_mask_follows_the_distorted_curve_everywhere_in_view():
     inside = (near[:, 0] >= 0) & (near[:, 0] < 64) & (near[:, 1] >= 0) & (near[:, 1] < 48)
     hit = near[close & inside]
     assert len(hit) > 100 and mask[hit[:, 1], hit[:, 0]].all()
+
+
+def test_every_control_point_lies_inside_every_cameras_image():
+    """Draw all the common skin points (n = all the cameras share): each projects inside
+    [−0.5, W − 0.5] × [−0.5, H − 0.5] of every camera, the edges of its outer pixels (guards the
+    visibility test's bounds, which 10 random points rarely probe)."""
+    import re
+
+    import pytest
+
+    from render.truth import camera_truth, control_points
+
+    wide = {"name": "tof", "kind": "tof", "width_px": 160, "height_px": 120, "fx": 110.0, "fy": 110.0,
+            "cx": 79.5, "cy": 59.5, "sensor": "sr4000", "exposure_s": 0.0033, "position_mm": [5.0, 0.0, 120.0],
+            "look_at_mm": [0.0, 0.0, 0.0]}
+    narrow = {"name": "swir", "kind": "swir", "width_px": 40, "height_px": 30, "fx": 60.0, "fy": 60.0, "cx": 19.5,
+              "cy": 14.5, "sensor": "goldeye_p032", "exposure_s": 0.0033, "position_mm": [-10.0, 5.0, 110.0],
+              "look_at_mm": [2.0, 1.0, 0.0]}
+    scene = scenes.Scene.from_data({
+        "name": "pts", "site": {"kind": "planar", "region": "forearm_anterior", "size_mm": [300.0, 300.0]},
+        "demographics": {"fitzpatrick": 3, "bmi": 30.0}, "cameras": [narrow, wide]})
+    truths = {c.name: camera_truth(scene, c) for c in scene.all_cameras()}
+    with pytest.raises(ValueError) as err:
+        control_points(scene, truths, n=10**6)
+    available = int(re.search(r"must be in \[0, (\d+)\]", str(err.value)).group(1))
+    assert available > 1000  # tof pixels 1.1 mm apart on the skin, SWIR pixels 1.8 mm
+    points = control_points(scene, truths, n=available, seed=1)
+    for cam in scene.all_cameras():
+        uv = points.pixels[cam.name]
+        assert ((uv >= -0.5) & (uv <= [cam.width_px - 0.5, cam.height_px - 0.5])).all()
+    # the SWIR image is what limits the common set: points reach within a pixel of its right edge
+    assert points.pixels["swir"][:, 0].max() > 40 - 1.5
