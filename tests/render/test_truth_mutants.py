@@ -84,3 +84,51 @@ def test_every_control_point_lies_inside_every_cameras_image():
         assert ((uv >= -0.5) & (uv <= [cam.width_px - 0.5, cam.height_px - 0.5])).all()
     # the SWIR image is what limits the common set: points reach within a pixel of its right edge
     assert points.pixels["swir"][:, 0].max() > 40 - 1.5
+
+
+def grazing_camera(**extra):
+    """A camera 50 mm above the skin looking at a point 300 mm away: its upper rows see the sky."""
+    return {"name": "cam", "kind": "swir", "width_px": 40, "height_px": 40, "fx": 30.0, "fy": 30.0, "cx": 19.5,
+            "cy": 19.5, "sensor": "goldeye_p032", "exposure_s": 0.0033, "position_mm": [0.0, -300.0, 50.0],
+            "look_at_mm": [0.0, 0.0, 0.0], **extra}
+
+
+def test_rays_that_point_away_from_the_skin_never_see_it():
+    """Rows above the horizon (ray elevation ≥ 0, from the camera's own tilt) are not skin, although
+    the plane extended backwards would meet them behind the camera; every skin pixel is in front."""
+    from render.truth import camera_truth, world_rays
+
+    scene = scenes.Scene.from_data({
+        "name": "horizon", "site": {"kind": "planar", "region": "forearm_anterior", "size_mm": [1000.0, 1000.0]},
+        "demographics": {"fitzpatrick": 3, "bmi": 30.0}, "cameras": [grazing_camera()]})
+    cam = scene.cameras[0]
+    truth = camera_truth(scene, cam)
+    _, dirs = world_rays(cam)
+    upward = dirs[..., 2] >= 0
+    assert upward.sum() > 100 and (~upward).sum() > 100
+    assert not truth.roi[upward].any()
+    assert truth.roi[dirs[..., 2] < -0.1].all()  # rays this steep meet the 1 m patch within 500 mm
+    assert (truth.surface_depth_mm[truth.roi] > 0).all()
+
+
+def test_the_patch_length_bounds_the_roi_along_the_limb():
+    """A patch 10 mm long in y seen from 100 mm straight above: rows |v − cy| < fy·5/100 are skin."""
+    from render.truth import camera_truth
+
+    cam = {**grazing_camera(), "width_px": 21, "height_px": 81, "fx": 400.0, "fy": 400.0, "cx": 10.0, "cy": 40.0,
+           "position_mm": [0.0, 0.0, 100.0], "look_at_mm": [0.0, 0.0, 0.0]}
+    scene = scenes.Scene.from_data({
+        "name": "strip", "site": {"kind": "planar", "region": "forearm_anterior", "size_mm": [200.0, 10.0]},
+        "demographics": {"fitzpatrick": 3, "bmi": 30.0}, "cameras": [cam]})
+    truth = camera_truth(scene, scene.cameras[0])
+    dv = np.abs(np.arange(81) - 40.0)
+    edge = 400.0 * 5.0 / 100.0
+    certain = np.abs(dv - edge) > 1.0
+    expected = np.broadcast_to((dv < edge)[:, None], truth.roi.shape)
+    np.testing.assert_array_equal(truth.roi[certain], expected[certain])
+
+
+def test_no_points_project_to_no_pixels():
+    """An empty point set gives an empty (0, 2) pixel array."""
+    scene = oblique_scene()
+    assert project_points(np.zeros((0, 3)), calibration(scene.cameras[0])).shape == (0, 2)
