@@ -132,3 +132,67 @@ def test_no_points_project_to_no_pixels():
     """An empty point set gives an empty (0, 2) pixel array."""
     scene = oblique_scene()
     assert project_points(np.zeros((0, 3)), calibration(scene.cameras[0])).shape == (0, 2)
+
+
+def _segment_distance(q, a, b):
+    ab = b - a
+    s = np.clip(((q - a) @ ab) / (ab @ ab), 0.0, 1.0)
+    return np.linalg.norm(q - (a + s[..., None] * ab), axis=-1)
+
+
+def test_a_thin_limb_is_seen_exactly_up_to_its_silhouette():
+    """A 6 mm radius limb seen from 30 mm above its top at 4000 px focal length: each pixel is skin
+    exactly when its ray passes the axis closer than R (from the test's own distance), including
+    rays that graze it within 0.1 mm, whose chord is under 1 mm (guards the discriminant's sign
+    test against a threshold in mm²)."""
+    from render.truth import camera_truth, world_rays
+
+    radius, height = 6.0, 30.0
+    cam = {**grazing_camera(), "width_px": 201, "height_px": 3, "fx": 4000.0, "fy": 4000.0, "cx": 100.0, "cy": 1.0,
+           "position_mm": [5.8, 0.0, height], "look_at_mm": [5.8, 0.0, 0.0]}
+    scene = scenes.Scene.from_data({
+        "name": "thin", "site": {"kind": "forearm", "region": "forearm_anterior", "radius_mm": radius,
+                                 "length_mm": 100.0},
+        "demographics": {"fitzpatrick": 3, "bmi": 18.5}, "cameras": [cam]})
+    camera = scene.cameras[0]
+    truth = camera_truth(scene, camera)
+    origin, dirs = world_rays(camera)
+    axis = np.array([0.0, 0.0, -radius])
+    # distance from the axis (along y) of each ray's line, in the x–z plane
+    d2 = dirs[..., [0, 2]] / np.linalg.norm(dirs[..., [0, 2]], axis=-1, keepdims=True)
+    w = (origin - axis)[[0, 2]]
+    gap = np.abs(w[0] * d2[..., 1] - w[1] * d2[..., 0])
+    certain = np.abs(gap - radius) > 1e-4
+    grazing = certain & (radius - gap > 1e-4) & (radius - gap < 1 / (2 * radius))
+    assert grazing.sum() >= 3
+    np.testing.assert_array_equal(truth.roi[certain], (gap < radius)[certain])
+
+
+def test_rays_through_the_rounded_end_of_a_thin_vein_see_the_vein():
+    """A vein ending under the camera: pixels whose ray passes within r of the centreline segment,
+    including those that meet only the hemispherical end cap, are that vein (a brute-force march of
+    each ray below the skin); guards the end spheres for tubes thinner than 1 mm."""
+    from render.truth import camera_truth, world_rays
+
+    cam = {**grazing_camera(), "width_px": 41, "height_px": 41, "fx": 2000.0, "fy": 2000.0, "cx": 20.0, "cy": 20.0,
+           "position_mm": [0.0, 10.0, 100.0], "look_at_mm": [0.0, 10.0, 0.0]}
+    end = np.array([0.0, 10.0, -3.0])
+    scene = scenes.Scene.from_data({
+        "name": "cap", "site": {"kind": "planar", "region": "forearm_anterior", "size_mm": [100.0, 100.0]},
+        "demographics": {"fitzpatrick": 3, "bmi": 30.0},
+        "veins": [{"name": "v", "points": [[0.0, -40.0, 3.0], [0.0, 10.0, 3.0]], "radius_mm": 0.5}],
+        "cameras": [cam]})
+    camera = scene.cameras[0]
+    truth = camera_truth(scene, camera)
+    origin, dirs = world_rays(camera)
+    start = np.array([0.0, -40.0, -3.0])
+    s = np.linspace(0, 8.0, 8001)  # 1 µm steps below the skin point
+    skin = truth.surface_point_mm
+    best = np.full(skin.shape[:2], np.inf)
+    for k in range(0, len(s), 500):
+        q = skin[..., None, :] + s[None, None, k:k + 500, None] * dirs[..., None, :]
+        best = np.minimum(best, _segment_distance(q, start, end).min(axis=-1))
+    certain = np.abs(best - 0.5) > 2e-3
+    cap = certain & (best < 0.5) & (skin[..., 1] > 10.0 + 0.05)
+    assert cap.sum() >= 20  # pixels that see only the end cap
+    np.testing.assert_array_equal((truth.vein_id == 1)[certain], (best < 0.5)[certain])
