@@ -196,3 +196,48 @@ def test_rays_through_the_rounded_end_of_a_thin_vein_see_the_vein():
     cap = certain & (best < 0.5) & (skin[..., 1] > 10.0 + 0.05)
     assert cap.sum() >= 20  # pixels that see only the end cap
     np.testing.assert_array_equal((truth.vein_id == 1)[certain], (best < 0.5)[certain])
+
+
+def test_the_pixel_holding_a_vein_end_is_on_its_centreline_mask():
+    """The mask runs to the end point: for the end at ten sub-pixel positions, the pixel that contains
+    its projection is marked (guards the last piece of each segment)."""
+    for k in range(10):
+        offset = 0.0037 * k  # mm: the end moves by ~0.07 px per step on the image
+        cam = {**grazing_camera(), "width_px": 41, "height_px": 41, "fx": 2000.0, "fy": 2000.0, "cx": 20.0,
+               "cy": 20.0, "position_mm": [0.0, 10.0 + offset, 100.0], "look_at_mm": [0.0, 10.0 + offset, 0.0]}
+        scene = scenes.Scene.from_data({
+            "name": "end", "site": {"kind": "planar", "region": "forearm_anterior", "size_mm": [100.0, 100.0]},
+            "demographics": {"fitzpatrick": 3, "bmi": 30.0},
+            "veins": [{"name": "v", "points": [[0.0, -40.0, 3.0], [0.0, 10.0, 3.0]], "radius_mm": 0.5}],
+            "cameras": [cam]})
+        camera = scene.cameras[0]
+        vein = scene.geometry().veins[0]
+        mask = centreline_mask(vein.points_mm, camera)
+        u, v = np.rint(project_points(vein.points_mm[-1:], calibration(camera))[0]).astype(int)
+        assert mask[v, u], k
+
+
+def test_the_centre_depth_of_a_sloping_vein_is_that_of_the_nearest_centreline_point():
+    """A vein sinking from 2.2 to 3.4 mm: each vein pixel's centre depth is the depth of the
+    centreline point nearest its entry point (computed here), not a fixed end of the segment."""
+    from render.truth import camera_truth, world_rays
+
+    cam = {**grazing_camera(), "width_px": 21, "height_px": 61, "fx": 300.0, "fy": 300.0, "cx": 10.0, "cy": 30.0,
+           "position_mm": [0.0, 0.0, 100.0], "look_at_mm": [0.0, 0.0, 0.0]}
+    a, b = np.array([0.0, -30.0, -2.2]), np.array([0.0, 30.0, -3.4])
+    scene = scenes.Scene.from_data({
+        "name": "slope", "site": {"kind": "planar", "region": "forearm_anterior", "size_mm": [100.0, 100.0]},
+        "demographics": {"fitzpatrick": 3, "bmi": 30.0},
+        "veins": [{"name": "v", "points": [[0.0, -30.0, 2.2], [0.0, 30.0, 3.4]], "radius_mm": 0.5}],
+        "cameras": [cam]})
+    camera = scene.cameras[0]
+    truth = camera_truth(scene, camera)
+    _, dirs = world_rays(camera)
+    vein = truth.vein_id == 1
+    assert vein.sum() > 50
+    entry = truth.surface_point_mm[vein] + truth.vein_depth_mm[vein][:, None] * dirs[vein]
+    ab = b - a
+    s = np.clip(((entry - a) @ ab) / (ab @ ab), 0, 1)
+    expected = -(a + s[:, None] * ab)[:, 2]
+    np.testing.assert_allclose(truth.vein_centre_depth_mm[vein], expected, atol=1e-9)
+    assert np.ptp(expected) > 0.3
