@@ -241,3 +241,23 @@ def test_the_centre_depth_of_a_sloping_vein_is_that_of_the_nearest_centreline_po
     expected = -(a + s[:, None] * ab)[:, 2]
     np.testing.assert_allclose(truth.vein_centre_depth_mm[vein], expected, atol=1e-9)
     assert np.ptp(expected) > 0.3
+
+
+def test_a_vein_outside_the_field_of_a_folding_lens_draws_nothing():
+    """k1 = −0.07 at 20 px focal length: r ↦ r(1 − 0.07 r²) folds back beyond r = 2.18 and returns
+    to the image centre near r = 3.8, while the field (the corner pixel) ends at r ≈ 1.9. A vein at
+    x = 330 mm seen from 100 mm (r ≥ 3.2 everywhere on it) is outside the field: no pixel may be
+    marked, although its folded projection lands inside the image (guards the field radius test)."""
+    cam = {**grazing_camera(), "width_px": 40, "height_px": 40, "fx": 20.0, "fy": 20.0, "cx": 19.5, "cy": 19.5,
+           "position_mm": [0.0, 0.0, 100.0], "look_at_mm": [0.0, 0.0, 0.0], "k1": -0.07}
+    scene = scenes.Scene.from_data({
+        "name": "fold", "site": {"kind": "planar", "region": "forearm_anterior", "size_mm": [1000.0, 1000.0]},
+        "demographics": {"fitzpatrick": 3, "bmi": 30.0},
+        "veins": [{"name": "v", "points": [[330.0, -200.0, 3.0], [330.0, 200.0, 3.0]], "radius_mm": 0.5}],
+        "cameras": [cam]})
+    camera = scene.cameras[0]
+    assert field_radius(camera) < 2.0 < 330.0 / 103.0
+    vein = scene.geometry().veins[0]
+    folded = project_points(vein.points_mm[:1] * [1, 0, 1], calibration(camera))[0]
+    assert 0 <= folded[0] < 40  # the polynomial brings the far point back into the image
+    assert not centreline_mask(vein.points_mm, camera).any()
