@@ -80,6 +80,8 @@ class LocalisationResult:
     vein_mask: np.ndarray | None = None
     swir_image: np.ndarray | None = None
     references: dict[str, float] = field(default_factory=dict)
+    #: The procedure's settings (`LocalisationSettings`), for `mapper`.
+    settings: Any = None
 
     def mapper(self):
         """SWIR frame pixels (N×2) → (TOF-frame points N×3 mm, ok N) with the run's registration and
@@ -87,7 +89,7 @@ class LocalisationResult:
         if self.vein_map is None or self.calibration is None:
             return None
         registration = Registration(self.calibration)
-        xyz, valid = _mean_surface(self.frames, self._settings)
+        xyz, valid = _mean_surface(self.frames, self.settings)
         offset = self.vein_map.skin_offset_mm
 
         def mapping(px: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -95,8 +97,6 @@ class LocalisationResult:
             return points, ok
 
         return mapping
-
-    _settings: Any = None
 
 
 def _mean_surface(frames: list[SwirTofFrames], settings) -> tuple[np.ndarray, np.ndarray]:
@@ -140,6 +140,7 @@ class LocalisationProcedure:
         self._exposure = s.initial_exposure_s
         self._integration = s.initial_integration_s
         self.references: dict[str, float] = {}
+        self._map_done = False
         self._started = self.clock.now
 
     # -- bookkeeping --------------------------------------------------------------------------------
@@ -404,8 +405,6 @@ class LocalisationProcedure:
         self.log("safe_state", leds="off_by_fail_safe", watchdog="expired")
         return {"leds": "off_by_fail_safe", "map": "reported" if self._map_done else "none"}
 
-    _map_done = False
-
     def run(self) -> LocalisationResult:
         """Run once and return what happened."""
         started = self._started = self.clock.now
@@ -433,10 +432,8 @@ class LocalisationProcedure:
             self.log("abort", condition="device_halted", why=str(err))
             vein_map, frames = None, []
         final = self._safe_state()
-        result = LocalisationResult(outcome, reason, condition, started, self.clock.now, final, self.events, vein_map,
-                                    self.calibration, frames, mask, image, self.references)
-        result._settings = self.settings
-        return result
+        return LocalisationResult(outcome, reason, condition, started, self.clock.now, final, self.events, vein_map,
+                                  self.calibration, frames, mask, image, self.references, self.settings)
 
 
 def frames_calibration(frames: SwirTofFrames, current: SwirTofCalibration | None, rig) -> SwirTofCalibration:

@@ -214,9 +214,10 @@ class MockTofCamera:
         band = binary_dilation(jump, iterations=MULTIPATH_BAND_PX) & np.isfinite(finite)
         weight = rng.uniform(0.2, 0.8, distance.shape)
         blended = np.where(band, near + weight * (far - near), distance)
-        with np.errstate(invalid="ignore", divide="ignore"):
+        with np.errstate(invalid="ignore", divide="ignore"):  # pixels without a distance stay NaN
             ratio = np.where(band, blended / distance, 1.0)
-        return blended.astype(distance.dtype), (xyz * ratio[..., None]).astype(xyz.dtype), band
+            moved = (xyz * ratio[..., None]).astype(xyz.dtype)
+        return blended.astype(distance.dtype), moved, band
 
     def grab(self, timeout_s: float) -> TofFrame:
         """The next frame; DeviceTimeout after `timeout_s` (dropped frame, timeout fault, or a

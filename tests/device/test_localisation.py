@@ -74,7 +74,8 @@ def test_outputs_ply_and_json(hand, cache, tmp_path):
 def test_frame_faults_are_held_then_recovered(hand, cache, fault, condition):
     report = faulted(hand, cache, fault)
     entry = report["faults"][0]
-    assert condition_of(parse_fault(fault)) == condition
+    shows_as = condition_of(parse_fault(fault))
+    assert condition in ((shows_as,) if isinstance(shows_as, str) else shows_as)
     assert entry["condition"] == condition and "recovered" in entry["reaction"], entry
     assert report["outcome"] == "success" and report["safety_audit"]["points_from_bad_frames"] == 0
 

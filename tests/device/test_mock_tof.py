@@ -4,7 +4,8 @@ the amplitude grows with the integration time until taps saturate; frame faults 
 the mock NIR cameras, on the simulated clock.
 
 The scene is tests/render/test_tof_render.py's skin-bias case (a 200 mm planar forearm patch 1 m
-under a 40 x 32 px SR4000 view, full-g transport), rendered at 16 spp into a test-local cache."""
+under a 40 x 32 px SR4000 view, full-g transport), rendered by the reference walk (the estimator the
+independent Monte Carlo checks) at 16 spp into a test-local cache."""
 import math
 
 import cv2
@@ -54,7 +55,7 @@ def tof_cache(render_dir):
 
 def make_tof(scene, cache, noise_seed=7, **settings):
     clock = SimClock()
-    tof = MockTofCamera(clock, World(scene), TofSettings(spp=SPP, **settings), cache, noise_seed)
+    tof = MockTofCamera(clock, World(scene), TofSettings(estimator="reference", spp=SPP, **settings), cache, noise_seed)
     tof.open()
     return tof
 
