@@ -13,8 +13,9 @@ of the score, killed + timeout over the non-equivalent mutants.
 Results go to results/mutation.json (every mutant, with the diff of each survivor) and
 results/mutation.md; a rerun keeps the mutants already run (`--fresh` drops
 them). A mutant is run again when its module's source changed; when only the mapped tests changed,
-killed mutants keep their outcome if every old test id is still mapped (tests are
-assumed to be strengthened, not weakened) and the survivors and timed-out ones are run again. `--sample N --seed S` runs a seeded random subset per module; `--budget-s` stops starting
+killed mutants keep their outcome if every old test id is still mapped, or if the test that
+killed them still is (tests are assumed to be strengthened, not weakened), and the survivors and
+timed-out ones are run again. `--sample N --seed S` runs a seeded random subset per module; `--budget-s` stops starting
 mutants after that many seconds, leaving the rest `pending`.
 """
 from __future__ import annotations
@@ -183,14 +184,26 @@ def files_sha256(tree: Path, paths: list[str]) -> str:
     return digest.hexdigest()
 
 
+def _still_mapped(test_id: str, tests: list[str]) -> bool:
+    """Whether the failing test `test_id` (a pytest node id) is among the mapped `tests` (files or ids)."""
+    return any(test_id == t or test_id.startswith(t + "::") or test_id.startswith(t + "[") for t in tests)
+
+
 def reusable(before: dict, module_sha: str, tests_sha: str, tests: list[str]) -> dict[str, dict]:
     """Outcomes of an earlier run that still hold (see the module docstring), by mutant key."""
     if before.get("module_sha256") != module_sha:
         return {}
     same_tests = before.get("tests_sha256") == tests_sha and before.get("tests") == tests
     extended = set(before.get("tests", [])) <= set(tests)
-    return {m["key"]: m for m in before.get("mutants", [])
-            if m["outcome"] != "pending" and (same_tests or (extended and m["outcome"] == "killed"))}
+
+    def holds(m: dict) -> bool:
+        if m["outcome"] == "pending":
+            return False
+        if same_tests:
+            return True
+        return m["outcome"] == "killed" and (extended or _still_mapped(m["failed_test"], tests))
+
+    return {m["key"]: m for m in before.get("mutants", []) if holds(m)}
 
 
 def _run_mutant(trees: _Trees, mutant: Mutant, tests: list[str], timeout_s: float) -> Mutant:
