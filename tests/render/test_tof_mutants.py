@@ -81,8 +81,9 @@ def test_a_histogram_and_edges_that_do_not_match_name_both_counts(tof):
     """The message says how many edges the bins need (bins + 1)."""
     from render.sensors import phasors_from_transient
 
-    with pytest.raises(ValueError, match=r"bin_edges_mm must be 4 increasing path lengths \(mm\) for 3 bins"):
-        phasors_from_transient(np.ones(3), np.array([1.0, 2.0]), tof.modulation_frequency_hz)
+    for hist in (np.ones(3), np.ones((5, 3))):  # one histogram, or one per pixel (..., bins)
+        with pytest.raises(ValueError, match=r"bin_edges_mm must be 4 increasing path lengths \(mm\) for 3 bins"):
+            phasors_from_transient(hist, np.array([1.0, 2.0]), tof.modulation_frequency_hz)
 
 
 def flat(tof, radiance, distance_mm=1000.0):
