@@ -86,17 +86,21 @@ def _strata(out: Path, record: dict) -> None:
 
 
 def _optimisers(out: Path, record: dict) -> None:
-    fig, ax = plt.subplots(figsize=(5.6, 3.6))
+    comparisons = record["optimiser_comparison"]
+    fig, axes = plt.subplots(1, len(comparisons), figsize=(5.6 * len(comparisons), 3.6), squeeze=False)
     colours = {"cmaes": "tab:orange", "gradient": "tab:purple"}
-    comparison = record["optimiser_comparison"]
-    for run in comparison["runs"]:
-        cost = np.arange(1, len(run["trace"]) + 1) * run["light_evaluations"] / max(len(run["trace"]), 1)
-        ax.plot(cost, run["trace"], c=colours[run["method"]], alpha=0.8,
-                label=run["method"] if run["run"] == 0 else None)
-    ax.set_xlabel("light evaluations (one gradient = 1 + 4)")
-    ax.set_ylabel("best feasible visible fraction so far")
-    ax.set_title("CMA-ES vs Adam with Dr.Jit AD (" + ", ".join(comparison["variables"]) + ")", fontsize=8)
-    ax.legend(fontsize=8)
+    for ax, comparison in zip(axes[0], comparisons):
+        for run in comparison["runs"]:
+            cost = np.arange(1, len(run["trace"]) + 1) * run["light_evaluations"] / max(len(run["trace"]), 1)
+            ax.plot(cost, run["trace"], c=colours[run["method"]], alpha=0.8,
+                    label=run["method"] if run["run"] == 0 else None)
+        ch = comparison["choice"]
+        ax.set_xlabel("light evaluations (one gradient = 1 + 4)")
+        ax.set_title(f"{ch['led']} / {ch['camera']} / {'polarised' if ch['polarised'] else 'no polarisers'}",
+                     fontsize=9)
+        ax.legend(fontsize=8)
+    axes[0][0].set_ylabel("best feasible visible fraction so far")
+    fig.suptitle("CMA-ES vs Adam with Dr.Jit AD over " + ", ".join(comparisons[0]["variables"]), fontsize=9)
     save_figure(fig, out / "optimisers.png")
     plt.close(fig)
 

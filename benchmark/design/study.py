@@ -23,7 +23,7 @@ from render.provenance import code_version
 
 from . import plots
 from .evaluate import Evaluation, Evaluator, PopulationTables
-from .optimise import GRADIENT_VARIABLES, optimise_choice, rank_key, surrogate
+from .optimise import GRADIENT_VARIABLES, RunResult, optimise_choice, rank_key, surrogate
 from .population import Population, load_population
 from .space import IEC62471_EXEMPT_IR_W_M2, Design, DesignSpace, paper2_design
 from .tables import TableBudget, member_tables
@@ -85,6 +85,26 @@ def population_tables(population: Population, bands: list[float], budget: TableB
     if bar:
         bar.stop()
     return out
+
+
+def cached_tables(path: Path, population: Population, bands: list[float],
+                  options: StudyOptions) -> dict[float, PopulationTables]:
+    """`population_tables`, read from `path` when it holds the same population, bands, budget and
+    seed (written there otherwise): a rerun of a study (new space, plots) skips the tallies."""
+    key = json.dumps({"population": population.name, "members": [m.record() for m in population.members],
+                      "bands": bands, "budget": dataclasses.asdict(options.budget), "seed": options.seed,
+                      "code": code_version().split("-dirty")[0]}, sort_keys=True)
+    if path.is_file():
+        with np.load(path, allow_pickle=False) as data:
+            if str(data["key"]) == key:
+                return {b: PopulationTables(**{f: (data[f"{b}/{f}"] if data[f"{b}/{f}"].ndim else data[f"{b}/{f}"].item())
+                                               for f in PopulationTables.__dataclass_fields__}) for b in bands}
+    tables = population_tables(population, bands, options.budget, options.seed, options.progress)
+    arrays = {f"{b}/{f}": np.asarray(getattr(t, f)) for b, t in tables.items() for f in PopulationTables.__dataclass_fields__}
+    tmp = path.with_name(f".{path.stem}.tmp.npz")
+    np.savez_compressed(tmp, key=np.asarray(key), **arrays)
+    tmp.replace(path)
+    return tables
 
 
 def bootstrap_fraction(visible: np.ndarray, valid: np.ndarray, rng: np.random.Generator,
@@ -174,7 +194,18 @@ def _comparison(evaluator: Evaluator, best: Design, options: StudyOptions) -> di
         summary[method] = {"mean_best_visible_fraction": round(float(np.mean([r["best_visible_fraction"] for r in rows])), 4),
                            "mean_best_surrogate": round(float(np.mean([r["best_surrogate"] for r in rows])), 4),
                            "mean_seconds": round(float(np.mean([r["seconds"] for r in rows])), 2)}
-    return {"runs": runs, "summary": summary, "variables": list(GRADIENT_VARIABLES)}
+    return {"choice": {"led": best.led, "camera": best.camera, "polarised": best.polarised}, "runs": runs,
+            "summary": summary, "variables": list(GRADIENT_VARIABLES)}
+
+
+def _most_sensitive(runs: list[RunResult]) -> Design:
+    """The best design of the choice whose feasible evaluations spread most in visible fraction
+    (where the LED geometry matters most)."""
+    def spread(r: RunResult) -> float:
+        values = [e.visible_fraction for e in r.evaluations if e.feasible]
+        return float(np.ptp(values)) if values else 0.0
+
+    return max(runs, key=spread).best.design
 
 
 def _drive_sweep(evaluator: Evaluator, design: Design) -> list[Evaluation]:
@@ -197,7 +228,7 @@ def run_study(space: DesignSpace, out_dir: str | Path, options: StudyOptions = S
     population = load_population(space.population, size=options.members)
     bands = sorted({part_peak(led) for led in space.leds} | {PAPER2_BAND_NM})
     t0 = time.perf_counter()
-    tables = population_tables(population, bands, options.budget, options.seed, options.progress)
+    tables = cached_tables(out / "tables.npz", population, bands, options)
     tables_s = time.perf_counter() - t0
     evaluator = Evaluator(space, population, tables)
     paper2 = evaluator.evaluate(paper2_design(space.camera_height_mm))
@@ -226,7 +257,11 @@ def run_study(space: DesignSpace, out_dir: str | Path, options: StudyOptions = S
     front = pareto_front(evaluator.history)
 
     t0 = time.perf_counter()
-    comparison = _comparison(evaluator, best.design, options)
+    comparison = [_comparison(evaluator, best.design, options)]
+    sensitive = _most_sensitive(runs)
+    if (sensitive.led, sensitive.camera, sensitive.polarised) != (best.design.led, best.design.camera,
+                                                                   best.design.polarised):
+        comparison.append(_comparison(evaluator, sensitive, options))
     comparison_s = time.perf_counter() - t0
 
     rng = np.random.default_rng(options.seed + 5)
@@ -345,8 +380,10 @@ def summary_markdown(record: dict[str, Any]) -> str:
         lines.append(f"Held-out draw ({h['members']} members): best {h['best']['value']:.3f} {h['best']['ci95']}, "
                      f"paper 2 {h['paper2']['value']:.3f} {h['paper2']['ci95']}, difference "
                      f"{h['best_minus_paper2']['value']:+.3f} {h['best_minus_paper2']['ci95']}.")
-    c = record["optimiser_comparison"]["summary"]
-    lines += ["", "Optimisers on ring radius, height, tilt and drive of the best choice (same starts, same light-evaluation "
-              "budget): " + "; ".join(f"{m}: best visible fraction {v['mean_best_visible_fraction']:.3f}, surrogate "
-                                      f"{v['mean_best_surrogate']:.3f}, {v['mean_seconds']:.1f} s" for m, v in c.items()) + "."]
+    for comp in record["optimiser_comparison"]:
+        c, ch = comp["summary"], comp["choice"]
+        lines += ["", f"Optimisers on ring radius, height, tilt and drive of {ch['led']} / {ch['camera']} / "
+                  f"{'polarised' if ch['polarised'] else 'no polarisers'} (same starts, same light-evaluation budget): "
+                  + "; ".join(f"{m}: best visible fraction {v['mean_best_visible_fraction']:.3f}, surrogate "
+                              f"{v['mean_best_surrogate']:.3f}, {v['mean_seconds']:.1f} s" for m, v in c.items()) + "."]
     return "\n".join(lines) + "\n"

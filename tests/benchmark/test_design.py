@@ -246,7 +246,8 @@ def test_quick_study_writes_a_consistent_study(tmp_path):
 
     out = tmp_path / "design"
     assert main(["design", "--quick", "--out", str(out), "--quiet"]) == 0
-    for name in ("study.json", "designs.json", "summary.md", "pareto.png", "band.png", "strata.png", "optimisers.png"):
+    for name in ("study.json", "designs.json", "summary.md", "pareto.png", "band.png", "strata.png", "optimisers.png",
+                 "tables.npz"):
         assert (out / name).is_file(), name
     study = json.loads((out / "study.json").read_text())
     designs = read_designs(out / "designs.json")
@@ -262,4 +263,8 @@ def test_quick_study_writes_a_consistent_study(tmp_path):
         assert s["ci95"][0] <= s["value"] <= s["ci95"][1]
         assert 0.0 <= s["value"] <= 1.0
     assert study["paper2"]["design"]["led"] == "smc940" and study["paper2"]["design"]["arrays"] == 12
-    assert set(study["optimiser_comparison"]["summary"]) == {"cmaes", "gradient"}
+    assert all(set(c["summary"]) == {"cmaes", "gradient"} for c in study["optimiser_comparison"])
+    tables = (out / "tables.npz").stat().st_mtime
+    assert main(["design", "--quick", "--out", str(out), "--quiet"]) == 0  # a rerun reuses the tables
+    assert (out / "tables.npz").stat().st_mtime == tables
+    assert json.loads((out / "study.json").read_text())["best"] == study["best"]
