@@ -24,7 +24,10 @@ def planar_stack() -> LayerStack:
     bent = VeinTube(np.array([[-6.0, -8.0, -2.5], [0.0, 0.0, -2.7], [5.0, 7.0, -2.4]]), 0.6, 2)
     short = VeinTube(np.array([[-6.0, 5.0, -3.2], [-1.0, 6.0, -3.0]]), 0.4, 2)
     shallow = VeinTube(np.array([[2.0, -6.0, -0.8], [2.0, -1.0, -0.8]]), 0.3, 1)
-    return LayerStack(BOTTOMS, half_extent_mm=HALF, veins=(bent, short, shallow))
+    # eight points: seven capsules in two bounding-box groups (CAPSULES_PER_GROUP = 4), so a ray
+    # inside it crosses joints within a group and the joint between groups
+    wavy = VeinTube(np.array([[5.0 + (k % 2), -9.0 + k, -3.0] for k in range(8)]), 0.3, 2)
+    return LayerStack(BOTTOMS, half_extent_mm=HALF, veins=(bent, short, shallow, wavy))
 
 
 def cylinder_stack() -> LayerStack:
