@@ -40,10 +40,11 @@ __all__ = ["Limb", "Scan", "SiteEstimate", "fit_limb", "localise_site", "normali
 SKIN_FRACTION = 0.3
 #: Erosion (px) of the skin mask away from the limb's silhouette.
 SKIN_ERODE_PX = 10
-#: Candidate sites tried per skeleton branch (so one branch cannot use up every try). Ten, not
+#: Candidate sites tried per skeleton branch (so one branch cannot use up every try). Sixteen, not
 #: four: on renders without Monte Carlo texture (the kernel estimator) a branch's best-Ψ points
-#: cluster mid-window, where the needle at the standoff does not fit; more reach along the branch.
-CANDIDATES_PER_SEGMENT = 10
+#: cluster mid-window, where the needle at the standoff does not fit; more reach along the branch
+#: (with ten, 19 of the 20 fault-free seeds of tests/device/test_procedure.py found a site).
+CANDIDATES_PER_SEGMENT = 16
 #: Gaussian smoothing (px) of the images used for sub-pixel vein centres and matching.
 SMOOTH_PX = 1.5
 #: Spacing (px) of the vein points triangulated for the limb and vein-curve fits.

@@ -149,3 +149,36 @@ def test_replayed_recording_gives_the_same_map(hand, cache, tmp_path):
 def test_config_needs_the_rig_for_localisation():
     with pytest.raises(ValueError, match="swir_tof"):
         load_config(PRESET, {"swir_tof": None})
+
+
+def test_calibration_sequence_recovers_the_rig(hand, cache):
+    """RANSAC on the sequence's control points gives the similarity the two pinhole cameras imply
+    for skin at their common depth (scale = the focal length ratio, no rotation: both look straight
+    down with the same `up`), and the skin offset is the TOF's subsurface delay on skin at 850 nm
+    (4.7-5.0 mm, validated against an independent Monte Carlo in tests/render)."""
+    from device.calibrate import calibrate_rig
+
+    data = calibrate_rig(hand, 11)["calibration"]
+    ratio = 500.0 / 262.92  # SWIR frame fx (1000 px at scale 0.5) over the SR4000's
+    assert abs(data["tof_to_swir_scale"] / ratio - 1) < 0.01
+    assert abs(np.degrees(data["tof_to_swir_angle_rad"])) < 0.5
+    assert data["inliers"] >= 90 and 4.0 < data["skin_offset_mm"] < 6.0
+
+
+def test_cli_runs_the_paper1_preset(tmp_path, capsys):
+    from benchmark.cli import main
+
+    assert main(["device", "run", PRESET, "--seed", "1", "--out", str(tmp_path)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["outcome"] == "success" and summary["vein_points"] > 0 and summary["points_from_bad_frames"] == 0
+    assert (tmp_path / "vein_map.ply").is_file() and (tmp_path / "report.json").is_file()
+
+
+def test_either_paper1_pipeline_by_configuration(hand, cache):
+    """The maximum-curvature pipeline (its Gaussian scale halved with the frame) maps veins too:
+    most of its points lie over a true vein (render.truth vein ids)."""
+    report = faulted(hand, cache, localisation={"detector": "fernandez2017_max_curvature",
+                                                "detector_params": {"dilation_widths_px": [5, 8], "sigma": 2.5}})
+    assert report["outcome"] == "success" and report["detector"] == "fernandez2017_max_curvature"
+    vein = report["table2"]["vein_points"]
+    assert vein["over_a_vein"] > 0.5 * vein["n"] > 0 and report["safety_audit"]["points_from_bad_frames"] == 0
