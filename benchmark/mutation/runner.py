@@ -237,6 +237,16 @@ def _summary(mutants: list[Mutant]) -> dict[str, int | float | None]:
     return count
 
 
+def _retriaged(entry: dict, equivalent: dict) -> dict:
+    """A module's earlier results with its survivors checked again against equivalent.toml."""
+    mutants = [Mutant(**{f: m[f] for f in Mutant.__dataclass_fields__}) for m in entry.get("mutants", [])]
+    for m in mutants:
+        reason = equivalent.get((m.module, m.line, m.operator, _mutated_line(m.diff)))
+        if m.outcome == "survived" and reason:
+            m.outcome, m.reason = "equivalent", reason
+    return {**entry, "mutants": [{**asdict(m), "key": m.key} for m in mutants], "summary": _summary(mutants)}
+
+
 def write_results(state: dict) -> None:
     """results/mutation.json and results/mutation.md from the run state."""
     write_json(RESULTS_JSON, state)
@@ -288,7 +298,8 @@ def main(argv: list[str] | None = None) -> int:
         previous = json.loads(RESULTS_JSON.read_text()) if RESULTS_JSON.exists() and not args.fresh else {}
         state = {"cosmic_ray": version("cosmic-ray"), "commit": trees.commit, "operators": config["operators"],
                  "jobs": args.jobs, "sample": args.sample, "seed": args.seed,
-                 "modules": {m: e for m, e in previous.get("modules", {}).items() if m not in modules}}
+                 "modules": {m: _retriaged(e, equivalent) for m, e in previous.get("modules", {}).items()
+                             if m not in modules}}
         for module in modules:
             tests = config["modules"][module]["tests"]
             module_sha = files_sha256(trees.paths[0], [module])
