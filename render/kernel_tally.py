@@ -20,7 +20,9 @@ is the intensity and channel 1 the phasor (`Kernel.channel`, `ShadowProfile.chan
 * `tally_edge_profile`: the same for the lateral edge of a finite patch (or a limb's end), as the
   ratio of the walk that loses what crosses the edge to the unbounded walk cut at it.
 
-Each table is tallied in `batches` independent parts, whose spread gives the standard error.
+Each table is tallied in `batches` independent parts, whose spread gives the standard error; its
+sums are fixed point (`render.walk.FIXED_POINT_SCALE`), so a seed gives the same bytes whatever the
+thread count.
 """
 from __future__ import annotations
 
@@ -31,7 +33,7 @@ import numpy as np
 
 from render.backend import dr, mi
 from render.geometry import Geometry, LayerStack, VeinTube
-from render.walk import C_MM_PER_S, Photons, RegionOptics, Walker, reflect
+from render.walk import C_MM_PER_S, FIXED_POINT_SCALE, Photons, RegionOptics, Walker, fixed_point, reflect
 
 #: Length (mm) of the straight vein of a profile tally on each side of the launch line.
 PROFILE_TUBE_HALF_LENGTH_MM = 100.0
@@ -116,11 +118,11 @@ class _TallyExit:
             side = 2 * half + 1
             inside = (i >= 0) & (i < side) & (j >= 0) & (j < side)
             index = mi.UInt32(dr.select(inside, j * side + i, side * side))
-            dr.scatter_reduce(dr.ReduceOp.Add, acc[0], score, index)
+            dr.scatter_reduce(dr.ReduceOp.Add, acc[0], fixed_point(score), index)
             if self.k_mod:
                 s, c = dr.sincos(self.k_mod * path_mm)
-                dr.scatter_reduce(dr.ReduceOp.Add, acc[1], score * c, index)
-                dr.scatter_reduce(dr.ReduceOp.Add, acc[2], score * s, index)
+                dr.scatter_reduce(dr.ReduceOp.Add, acc[1], fixed_point(score * c), index)
+                dr.scatter_reduce(dr.ReduceOp.Add, acc[2], fixed_point(score * s), index)
             score = mi.Float(0.0)
         return score, mi.Float(0.0), w * reflected, reflect(d, normal)
 
@@ -163,21 +165,20 @@ def tally_kernel(stack: LayerStack, optics: RegionOptics, surface, photons: int,
     half = int(math.ceil(half_width_mm / cell_mm))
     side = 2 * half + 1
     k_mod = 2 * math.pi * f_mod_hz / C_MM_PER_S
-    acc = [dr.zeros(mi.Float, side * side + 1) for _ in range(3 if k_mod else 1)]
+    acc = [dr.zeros(mi.Int64, side * side + 1) for _ in range(3 if k_mod else 1)]  # fixed point
     exit_ = _TallyExit(surface, free.kind, free.radius_mm, k_mod, grid=(cell_mm, half, acc))
     walker = Walker(geometry, layer_optics, exit_, max_depth=max_depth)
     per_batch = photons // batches
     density, beyond, interactions = [], [], 0
     for b in range(batches):
         for k in range(len(acc)):
-            acc[k] = dr.zeros(mi.Float, side * side + 1)
+            acc[k] = dr.zeros(mi.Int64, side * side + 1)
         photons_b = _launch(surface, free.kind, free.radius_mm, 0.0, per_batch, seed * 1_000_003 + b,
                             dr.zeros(mi.UInt32, per_batch))
         totals = walker.run(photons_b, n_outputs=1)
         interactions += totals.interactions
-        channels = [np.asarray(acc[0], np.float64)]
-        if k_mod:
-            channels.append(np.asarray(acc[1], np.float64) + 1j * np.asarray(acc[2], np.float64))
+        sums = [np.asarray(a, np.float64) / FIXED_POINT_SCALE for a in acc]
+        channels = [sums[0]] + ([sums[1] + 1j * sums[2]] if k_mod else [])
         values = np.stack(channels)
         density.append(values[:, :-1].reshape(len(channels), side, side) / (per_batch * cell_mm ** 2))  # rows v, columns u
         beyond.append(values[:, -1] / per_batch)
@@ -215,7 +216,7 @@ def _twin_profiles(perturbed: list[tuple[LayerStack, list]], reference: tuple[La
         u, v = position(dr.gather(mi.Float, lower, pid) + jitter * dr.gather(mi.Float, widths, pid))
         for walker, out in zip(walkers, means):  # the same photons in every stack
             totals = walker.run(_launch(surface, kind, radius, u, n, seed * 1_000_003 + 17 * b + 5, pid, v),
-                                n_outputs=bins)
+                                n_outputs=bins, exact_sums=True)
             interactions += totals.interactions
             channels = [totals.top] + ([totals.top_re + 1j * totals.top_im] if k_mod else [])
             out.append(np.stack(channels) / photons_per_bin)

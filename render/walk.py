@@ -29,6 +29,15 @@ from render.geometry import Geometry
 
 #: Speed of light in vacuum, mm/s.
 C_MM_PER_S = 299_792_458_000.0
+#: Scores summed as integers in units of 2⁻⁴⁰ (`fixed_point`, `Walker.run(exact_sums=True)`): integer
+#: addition does not depend on the order in which threads add, so the sums are the same bytes for
+#: every thread count and schedule, which float atomics are not; scores below 2⁻⁴⁰ (~1e-12) are lost.
+FIXED_POINT_SCALE = 2.0 ** 40
+
+
+def fixed_point(value):
+    """A Dr.Jit Float as an Int64 count of 2⁻⁴⁰ (see `FIXED_POINT_SCALE`)."""
+    return mi.Int64(dr.round(value * FIXED_POINT_SCALE))
 
 
 @dataclass
@@ -225,10 +234,11 @@ class Walker:
                 alive &= ph.depth < max_depth
         return ph, alive, top, top_re, top_im, bottom, side, events
 
-    def run(self, photons: Photons, n_outputs: int, progress=None) -> WalkTotals:
+    def run(self, photons: Photons, n_outputs: int, progress=None, exact_sums: bool = False) -> WalkTotals:
         """Walk `photons` until every one has left or reached `max_depth`; scores are summed per
-        `pid` into arrays of length `n_outputs`."""
-        acc = [dr.zeros(mi.Float, n_outputs) for _ in range(4)]
+        `pid` into arrays of length `n_outputs` (with `exact_sums`, in fixed point: the same bytes
+        whatever the thread count, `FIXED_POINT_SCALE`)."""
+        acc = [dr.zeros(mi.Int64 if exact_sums else mi.Float, n_outputs) for _ in range(4)]
         truncated = 0.0
         lost_sideways = 0.0
         interactions = 0
@@ -238,7 +248,7 @@ class Walker:
         while dr.width(ph.w) > 0:
             ph, alive, top, top_re, top_im, bottom, side, events = self._chunk(ph, alive, iters)
             for a, v in zip(acc, (top, top_re, top_im, bottom)):
-                dr.scatter_reduce(dr.ReduceOp.Add, a, v, ph.pid)
+                dr.scatter_reduce(dr.ReduceOp.Add, a, fixed_point(v) if exact_sums else v, ph.pid)
             at_limit = (~alive) & (ph.depth >= self.max_depth)
             stats = dr.sum(dr.select(at_limit, ph.w, 0.0)), dr.sum(side), dr.sum(mi.Float(events))
             dr.eval(ph, alive, acc, stats)
@@ -252,5 +262,5 @@ class Walker:
                 break
             ph = dr.gather(Photons, ph, keep)
             alive = dr.full(mi.Bool, True, dr.width(keep))
-        out = [np.asarray(a, dtype=np.float64) for a in acc]
+        out = [np.asarray(a, dtype=np.float64) / (FIXED_POINT_SCALE if exact_sums else 1.0) for a in acc]
         return WalkTotals(*out, truncated=truncated, lost_sideways=lost_sideways, interactions=interactions)

@@ -1,4 +1,4 @@
-"""End-to-end dataset generation on a tiny bench-small scene (32 x 24 px, 8 spp): an interrupted
+"""End-to-end dataset generation on a tiny bench-small scene (32 x 24 px, small kernel tables): an interrupted
 run (Ctrl-C, then SIGKILL) resumed gives the same bytes as an uninterrupted one, verify names a
 truncated file, a Dask cluster writing to memory:// gives the same samples, unrealisable draws are
 skipped or redrawn, and the loader returns what the renderer's ground truth says."""
@@ -25,7 +25,8 @@ from render.dataset.vary import parse_vary
 from scenes import load_scene
 
 TINY = {"cameras[0].width_px": 32, "cameras[0].height_px": 24, "cameras[0].cx": 16, "cameras[0].cy": 12,
-        "cameras[0].fx": 120, "cameras[0].fy": 120, "cameras[0].exposure_s": 1e-5, "render.spp": 8,
+        "cameras[0].fx": 120, "cameras[0].fy": 120, "cameras[0].exposure_s": 1e-5,
+        "render.kernel.kernel_photons": 20000, "render.kernel.profile_photons_per_bin": 400,
         "render.similarity": True}  # every setting of the bench-small recipe, so CLI and API runs agree
 N = 6
 

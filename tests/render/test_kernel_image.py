@@ -206,3 +206,24 @@ def test_tof_intensity_is_the_unmodulated_radiance_and_bounds_the_phasor():
     magnitude = np.hypot(tof.phasor_re, tof.phasor_im)
     assert np.all(magnitude <= tof.radiance * (1 + 1e-6))
     assert np.all(tof.phasor_re < 0.9999 * tof.radiance)  # the path length turns the phasor
+
+
+def test_a_seed_gives_the_same_bytes_whatever_the_thread_count():
+    """The tables' sums are fixed point, so the order in which threads add scores does not matter:
+    one seed renders the same bytes twice with two threads and once with one (float atomics on a
+    shared kernel grid changed the last bits from run to run)."""
+    from render.backend import dr
+
+    small = SETTINGS.model_copy(update={"kernel_photons": 20_000, "profile_photons_per_bin": 400})
+    scene = patch_scene(12, 4)
+    threads = dr.thread_count()
+    images = []
+    try:
+        for count in (2, 2, 1):
+            dr.set_thread_count(count)
+            images.append(KernelRenderer(scene, scene.cameras[0], settings=small).render_band(940.0, seed=8))
+    finally:
+        dr.set_thread_count(threads)
+    for image in images[1:]:
+        assert image.radiance.tobytes() == images[0].radiance.tobytes()
+        assert image.passes.tobytes() == images[0].passes.tobytes()
