@@ -304,7 +304,7 @@ class KernelRenderer(CameraRenderer):
         radiance = mean_sub + direct
         stderr = intensity.std(axis=0, ddof=1) / math.sqrt(len(intensity))
         shape = (height, width)
-        phasor = sub[1].mean(axis=0) + glare[1] + bg[1] if self.f_mod_hz else None
+        phasor = _cap(sub[1].mean(axis=0) + glare[1] + bg[1], radiance) if self.f_mod_hz else None
         passes = (intensity + direct).reshape(len(intensity), *shape)
         return BandImage(band_nm, radiance.reshape(shape), mean_sub.reshape(shape), glare[0].real.reshape(shape),
                          bg[0].real.reshape(shape), stderr.reshape(shape),
@@ -363,6 +363,15 @@ class KernelRenderer(CameraRenderer):
         u, v, _ = self.chart.to_chart(np.where(hit_np[:, None], points, 0.0))
         return {"pix": pix_np, "hit": hit_np, "u": u, "v": v, "camera": np.asarray(camera, np.float64),
                 "t": np.asarray(t, np.float64), **per_pixel}
+
+
+def _cap(phasor: np.ndarray, dc: np.ndarray) -> np.ndarray:
+    """The phasor scaled to |P| = dc where it exceeds it: a sum of unit phasors cannot, but the
+    product of separately tallied factors (kernel ⊛ E, shadow profiles) can by ~1e-5 (measured on
+    paper 1's hand at 850 nm: at most 1.0000099)."""
+    magnitude = np.abs(phasor)
+    over = magnitude > dc
+    return np.where(over, phasor * dc / np.where(over, magnitude, 1.0), phasor)
 
 
 def _interp(x: np.ndarray, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
