@@ -111,3 +111,20 @@ def test_speed_of_light_is_the_defined_value():
     """c = 299 792 458 m/s exactly (SI), in mm/s: TOF phases are 2π f L/c."""
     assert C_MM_PER_S == 299_792_458 * 1000
     assert math.isclose(C_MM_PER_S, 2.99792458e11)
+
+
+def test_paths_stopped_at_max_depth_are_reported_as_the_truncation_loss():
+    """Non-absorbing, isotropic, index-matched half-space lit at normal incidence: with max_depth 1
+    every path is stopped at its first scattering (truncated = 1, Rd = 0); with max_depth 2 a path
+    escapes only between its first two scatterings, with probability ½∫e^(−z)E2(z)dz = (1 − ln 2)/2,
+    and the rest is truncated (Rd + truncated = 1). Guards the truncation sum over lanes."""
+    from render.slab import simulate_slab
+
+    first = simulate_slab(0.0, 1.0, 0.0, 1.0, math.inf, paths=20_000, passes=2, max_depth=1, seed=3)
+    assert first.truncated == pytest.approx(1.0, abs=1e-6) and first.Rd == 0.0
+    n = 200_000
+    r = simulate_slab(0.0, 1.0, 0.0, 1.0, math.inf, paths=n, passes=4, max_depth=2, seed=4)
+    escape = (1 - math.log(2)) / 2
+    se = math.sqrt(escape * (1 - escape) / n)
+    assert r.Rd == pytest.approx(escape, abs=4 * se)
+    assert r.truncated == pytest.approx(1 - r.Rd, abs=1e-5)
