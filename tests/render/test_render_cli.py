@@ -1,5 +1,7 @@
-"""`veinbench render`: the command writes what one `CameraRenderer.render_band` call gives for the
-scene, band, spp, seed, scale, camera and interface it was asked for, and refuses bad choices.
+"""`veinbench render`: the command writes what one `render_band` call of the scene's estimator
+(`render.estimators.camera_renderer`: the kernel with the fast interface, the reference walk with
+the exact one) gives for the scene, band, spp, seed, scale, camera and interface it was asked for,
+and refuses bad choices.
 
 Guards against the CLI dropping or mixing up an option (e.g. `--band` not reaching `render_band`,
 `--scale` not applied, `--interface` ignored, an EXR channel written from the wrong array), and
@@ -15,7 +17,7 @@ import pytest
 
 from render import cli
 from render.camera_views import scaled_camera
-from render.image import CameraRenderer
+from render.estimators import camera_renderer
 from render.io import read_exr
 from render.probe_scenes import ring_leds, strip_scene
 from scenes import available_presets, save_scene
@@ -39,7 +41,8 @@ def run(argv: list[str]) -> int:
 @pytest.fixture(scope="module")
 def scene_file(tmp_path_factory):
     """The strip probe scene with near-axis LEDs (so the frame also holds glare), as a YAML file."""
-    scene = strip_scene(leds=ring_leds(count=4, radius_mm=6.0, height_mm=100.0))
+    scene = strip_scene(leds=ring_leds(count=4, radius_mm=6.0, height_mm=100.0)).with_overrides(
+        paths={"render.kernel.kernel_photons": 20_000, "render.kernel.profile_photons_per_bin": 400})
     path = tmp_path_factory.mktemp("scene") / "strip.yaml"
     save_scene(scene, path)
     return scene, path
@@ -72,7 +75,7 @@ def test_render_writes_the_renderers_images_for_the_requested_options(tmp_path, 
     stem = f"strip_{band_nm:g}nm"
     channels = read_exr(tmp_path / f"{stem}.exr")
     camera = scaled_camera(scene.cameras[0], SCALE)
-    expected = CameraRenderer(scene, camera, interface=interface).render_band(band_nm, spp=SPP, seed=SEED)
+    expected = camera_renderer(scene, camera, interface=interface).render_band(band_nm, spp=SPP, seed=SEED)
     assert channels["radiance"].shape == (8, 16)
     for name in ("radiance", "stderr", "subsurface", "glare", "background"):
         np.testing.assert_allclose(channels[name], getattr(expected, name).astype(np.float32), rtol=1e-6,
@@ -84,6 +87,7 @@ def test_render_writes_the_renderers_images_for_the_requested_options(tmp_path, 
     entry = record["cameras"]["strip"]
     assert (entry["width_px"], entry["height_px"]) == (16, 8)
     assert entry["stats"]["interface"] == (interface or "fast")
+    assert entry["stats"]["estimator"] == ("reference" if interface == "exact" else "kernel")
     assert entry["stats"]["spp"] == SPP and entry["stats"]["seed"] == SEED
     assert record["units"]["radiance"] == "W m^-2 sr^-1"
 
