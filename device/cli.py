@@ -92,7 +92,7 @@ def _cache(args: argparse.Namespace) -> int:
 def register(subparsers) -> None:
     from .backends import available_backends
 
-    device = subparsers.add_parser("device", help="run the venipuncture procedure on the simulated device",
+    device = subparsers.add_parser("device", help="run either paper's procedure on the simulated device",
                                    description="The device layer: mock/replay backends, fault injection, the "
                                                "Chen et al. 2013 venipuncture and the Fernandez & Armada 2017 "
                                                "vein localisation (presets fernandez2017-*).")

@@ -32,10 +32,6 @@ __all__ = ["CachedRender", "RENDER_ENV", "RenderCache", "SHIPPED_CACHE_DIR", "St
 
 #: Renders shipped with the package (committed), looked up before rendering.
 SHIPPED_CACHE_DIR = Path(__file__).parent / "cache"
-#: How a kernel TOF render's radiance (the dc of the taps) is made: the kernel estimator's
-#: modulated render returns Re(phasor) as its radiance (~0.85 x the dc on skin at 850 nm, 20 MHz),
-#: so the dc comes from a second, unmodulated render with the same tables' seeds.
-TOF_KERNEL_DC = "unmodulated render"
 #: Image estimators a render may be made with (`render.estimators`).
 ESTIMATOR_NAMES = ("kernel", "reference")
 #: Environment variable: "0" makes a missing render an error (`StaleRenderCache`).
@@ -100,8 +96,6 @@ def render_key(scene, camera, bands_nm, spp: int, seed: int, tof: TofLighting | 
     }
     if estimator != "reference":  # reference keys stay those of the renders made before estimators had names
         payload["estimator"] = estimator
-        if tof is not None:
-            payload["tof_dc"] = TOF_KERNEL_DC
     if tof is not None:
         payload["tof"] = asdict(tof)
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()
@@ -198,15 +192,9 @@ class RenderCache:
         metadata = {"camera": camera.name, "estimator": estimator, "spp": int(spp), "seed": int(seed),
                     "code_version": code_version(), "seconds": float(sum(im.stats["seconds"] for im in images)),
                     "unit": "W m^-2 sr^-1"}
-        dc_images = images
-        if tof is not None and estimator != "reference":
-            plain = tof_renderer(scene, camera, tof.radiant_intensity_w_sr, tof.half_angle_deg, 0.0, estimator)
-            dc_images = [plain.render_band(float(b), spp=spp, seed=s, progress=progress) for b, s in zip(bands, seeds)]
-            metadata["seconds"] += float(sum(im.stats["seconds"] for im in dc_images))
-            metadata["tof_dc"] = TOF_KERNEL_DC
         kernel = getattr(scene.render, "kernel", None)
         if estimator == "kernel" and kernel is not None:
             metadata["kernel_settings"] = kernel.model_dump(mode="json")
-        stack = lambda name, ims=images: np.stack([getattr(im, name) for im in ims]).astype(np.float32)  # noqa: E731
+        stack = lambda name: np.stack([getattr(im, name) for im in images]).astype(np.float32)  # noqa: E731
         phasors = (stack("phasor_re"), stack("phasor_im")) if tof is not None else ()
-        return CachedRender(bands, stack("radiance", dc_images), stack("stderr", dc_images), metadata, *phasors)
+        return CachedRender(bands, stack("radiance"), stack("stderr"), metadata, *phasors)

@@ -42,9 +42,9 @@ __all__ = ["MockTofCamera", "BYTES_PER_PIXEL"]
 
 #: Distance, amplitude and confidence images, uint16 each (research/sensors.md §2 [R1]).
 BYTES_PER_PIXEL = 6
-#: Largest relative excess of a kernel render's |phasor| over its dc (from the unmodulated render)
-#: scaled back: float32 storage and the two renders' table noise (measured: < 4e-5).
-KERNEL_PHASOR_SLACK = 1e-3
+#: Largest relative excess of a kernel render's |phasor| over its dc scaled back (measured: 3.7e-5
+#: on 6 pixels of the fernandez2017-forearm TOF view; larger is refused by the sensor model).
+KERNEL_PHASOR_SLACK = 1e-4
 #: Speed of light, mm/s.
 C_MM_S = 299_792_458e3
 #: A pixel whose 3x3 neighbourhood spans more (noise-free) distance than this sees the limb's edge (mm).
@@ -185,8 +185,9 @@ class MockTofCamera:
                         float(np.mean(raw.saturated)), metadata)
 
     def _cap(self, dc: np.ndarray, re: np.ndarray, im: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """`render.capture.cap_phasor`; for a kernel render (its dc from a second, unmodulated
-        render) also |P| scaled to the dc where it exceeds it by up to `KERNEL_PHASOR_SLACK`."""
+        """`render.capture.cap_phasor`; for a kernel render also |P| scaled to the dc where it
+        exceeds it by up to `KERNEL_PHASOR_SLACK` (the product of its tabulated shadow profiles
+        and float32 storage)."""
         re, im = cap_phasor(dc, re, im)
         if self.settings.estimator == "kernel":
             magnitude = np.hypot(re, im)
