@@ -21,8 +21,6 @@ __all__ = ["calibrate_rig"]
 
 def calibrate_rig(config: DeviceConfig, seed: int, out_path: str | Path | None = None) -> dict[str, Any]:
     """The registration of `config`'s rig from one calibration sequence (random streams from `seed`)."""
-    from .localisation import frames_calibration
-
     if config.swir_tof is None or config.localisation is None:
         raise ValueError(f"preset {config.name!r}: has no swir_tof rig and localisation procedure to calibrate")
     bare = config.model_copy(update={"swir_tof": config.swir_tof.model_copy(update={"calibration_file": None})})
@@ -37,7 +35,7 @@ def calibrate_rig(config: DeviceConfig, seed: int, out_path: str | Path | None =
     rig.tof.set_integration_time(s.initial_integration_s)
     frames = rig.grab(s.grab_timeout_s)
     pairs = rig.calibration_sequence(config.swir_tof.calibration_pairs, seed)
-    cameras = Registration(frames_calibration(frames, None, rig))
+    cameras = Registration(rig.intrinsics())
     label = f"{config.name} calibration sequence, seed {seed}"
     calibration = fit_registration(pairs, cameras.swir, cameras.tof, s.ransac_threshold_px, seed, frames.tof, None, label)
     data = {"preset": config.name, "scene": config.scene, "seed": int(seed), "code_version": code_version(),

@@ -250,6 +250,8 @@ class SwirTofRig(Protocol):
     def close(self) -> None: ...
     def calibration(self) -> SwirTofCalibration:
         """The stored registration; DeviceError when the rig has none."""
+    def intrinsics(self) -> SwirTofCalibration:
+        """Both cameras' intrinsics and distortion for their frames (the similarity the identity)."""
     def calibration_sequence(self, count: int, seed: int) -> ControlPointPairs:
         """Run the calibration sequence (a target seen by both cameras): `count` control points."""
     def grab(self, timeout_s: float) -> SwirTofFrames:

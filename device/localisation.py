@@ -223,7 +223,8 @@ class LocalisationProcedure:
         pairs = self._call(rig, "swir_tof", "calibration_sequence", self.config.swir_tof.calibration_pairs,
                            len(self.events))
         self._wait(self.config.swir_tof.calibration_s)
-        registration = Registration(frames_calibration(frames, self.calibration, rig))
+        cameras = self.calibration or self._call(rig, "swir_tof", "intrinsics")
+        registration = Registration(cameras)
         self.calibration = fit_registration(pairs, registration.swir, registration.tof, s.ransac_threshold_px,
                                             len(self.events), frames.tof, self.clock.now,
                                             f"calibration sequence at {self.clock.now:.3f} s")
@@ -434,15 +435,3 @@ class LocalisationProcedure:
         final = self._safe_state()
         return LocalisationResult(outcome, reason, condition, started, self.clock.now, final, self.events, vein_map,
                                   self.calibration, frames, mask, image, self.references, self.settings)
-
-
-def frames_calibration(frames: SwirTofFrames, current: SwirTofCalibration | None, rig) -> SwirTofCalibration:
-    """Camera intrinsics for a calibration sequence: the current registration's, or (none yet) the
-    rig's frame calibration (`frame_calibrations` of the mock; a real rig's intrinsic calibration)."""
-    if current is not None:
-        return current
-    from .mock.swir_tof import frame_calibrations
-
-    fields = frame_calibrations(rig.swir, rig.tof)
-    return SwirTofCalibration(**fields, tof_to_swir_angle_rad=0.0, tof_to_swir_translation_px=(0.0, 0.0),
-                              tof_to_swir_scale=1.0, skin_offset_mm=0.0, pairs=0, inliers=0, rms_px=0.0)

@@ -34,19 +34,7 @@ from .link import Link
 from .tof import MockTofCamera
 from .world import World
 
-__all__ = ["MockSwirTofRig", "frame_calibrations"]
-
-
-def frame_calibrations(swir: MockCamera, tof: MockTofCamera) -> dict:
-    """Intrinsics, distortion and sizes of the frames both mock cameras deliver (the SWIR's at its
-    render scale and ROI), as `SwirTofCalibration` fields."""
-    k_s, d_s, _, _ = swir.pose_device()
-    tof_camera = tof.world.rest_scene.all_cameras()[tof.index]
-    k_t = tof_camera.intrinsic_matrix()
-    return {"swir_matrix": np.asarray(k_s, float), "swir_dist": np.asarray(d_s, float),
-            "swir_size_px": (int(swir.roi[2]), int(swir.roi[3])), "tof_matrix": np.asarray(k_t, float),
-            "tof_dist": np.asarray(tof_camera.distortion_coefficients(), float),
-            "tof_size_px": (int(tof_camera.width_px), int(tof_camera.height_px))}
+__all__ = ["MockSwirTofRig"]
 
 
 class MockSwirTofRig:
@@ -89,6 +77,18 @@ class MockSwirTofRig:
         if self.stored is None:
             raise DeviceError("swir_tof", "no stored registration (swir_tof.calibration_file); run the calibration sequence")
         return self.stored
+
+    def intrinsics(self) -> SwirTofCalibration:
+        """The frames' intrinsics, distortion and sizes (the SWIR's at its render scale and ROI):
+        the scene cameras' own, as an exact intrinsic calibration would give them."""
+        self.link.require()
+        k_s, d_s, _, _ = self.swir.pose_device()
+        tof_camera = self.world.rest_scene.all_cameras()[self.tof.index]
+        return SwirTofCalibration(
+            np.asarray(k_s, float), np.asarray(d_s, float), (int(self.swir.roi[2]), int(self.swir.roi[3])),
+            np.asarray(tof_camera.intrinsic_matrix(), float), np.asarray(tof_camera.distortion_coefficients(), float),
+            (int(tof_camera.width_px), int(tof_camera.height_px)), 0.0, (0.0, 0.0), 1.0, 0.0, 0, 0, 0.0,
+            label="intrinsics only")
 
     def make_stale(self, shift_px: tuple[float, float], rotation_deg: float) -> None:
         """The stored registration stops matching the rig: its TOF→SWIR map is moved by `shift_px`

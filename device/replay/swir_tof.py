@@ -62,6 +62,9 @@ class RecordingSwirTofRig:
     def calibration(self) -> SwirTofCalibration:
         return self._call("calibration", lambda c: {"calibration": c.to_dict()})
 
+    def intrinsics(self) -> SwirTofCalibration:
+        return self._call("intrinsics", lambda c: {"calibration": c.to_dict()})
+
     def calibration_sequence(self, count: int, seed: int) -> ControlPointPairs:
         return self._call("calibration_sequence", lambda p: {"swir_px": p.swir_px.tolist(), "tof_px": p.tof_px.tolist(),
                                                              "tof_mm": p.tof_mm.tolist()}, count, seed)
@@ -185,6 +188,9 @@ class ReplaySwirTofRig:
 
     def calibration(self) -> SwirTofCalibration:
         return SwirTofCalibration.from_dict(self._next("calibration")["calibration"])
+
+    def intrinsics(self) -> SwirTofCalibration:
+        return SwirTofCalibration.from_dict(self._next("intrinsics")["calibration"])
 
     def calibration_sequence(self, count: int, seed: int) -> ControlPointPairs:
         entry = self._next("calibration_sequence")
