@@ -4,7 +4,8 @@ polariser mode) at a time.
 - `cmaes`: CMA-ES (the maintained `cma` package) on the variables scaled to [0, 1], derivative-free,
   on the true objective (visible fraction; infeasible designs rank below every feasible one), with
   two tie-breaks that give the plateaus of a fraction a slope: + 0.1 × the mean of
-  sigmoid((CNR − threshold)/1) and − 0.001 × power / power limit.
+  sigmoid((CNR − threshold)/1) and − 0.001 × power / power limit. The run's best design is then
+  ranked lexicographically (`rank_key`): feasible, visible fraction, that mean, lower power.
 - `gradient`: Adam on the smooth surrogate (the sigmoid mean) over ring radius, height, tilt and
   drive (the LED positions, tilts and intensities), the other variables held. Its gradient comes
   from Dr.Jit's forward-mode automatic differentiation through the LED next-event estimation

@@ -21,7 +21,7 @@ from benchmark.design.space import load_space, paper2_design, space_from_mapping
 from benchmark.design.study import read_designs
 from benchmark.design.tables import RING_EDGES_MM, TableBudget, member_renderer, member_tables, ring_weights
 from benchmark.studies.contrast import temporal_noise_e
-from render.backend import dr, mi
+from render.backend import mi
 from render.kernel_image import KernelSettings
 
 SHIPPED = yaml.safe_load(open(load_space.__globals__["HERE"] / "spaces" / "default.yaml"))
