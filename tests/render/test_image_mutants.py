@@ -143,3 +143,41 @@ def test_the_table_below_is_a_lambertian_surface_lit_by_the_chosen_diode():
         expected = 0.6 / math.pi * 2 * 0.010 * max(-(w @ axes[j]), 0) ** m * max(w[2], 0) / r**2
         assert float(np.array(radiance)[k]) == pytest.approx(expected, rel=2e-5)
         assert float(np.array(path)[k]) == pytest.approx(t + r, rel=2e-5)
+
+
+def test_a_camera_just_above_the_forearm_still_sees_it():
+    """A ray from 0.5 mm above the top of the forearm (radius 35 mm) meets it after 0.5 mm."""
+    site = {"kind": "forearm", "region": "forearm_anterior", "radius_mm": 35.0, "length_mm": 100.0}
+    scene = scene_with(camera_dict(), site=site)
+    renderer = CameraRenderer(scene, scene.cameras[0])
+    t, hit, _ = renderer._skin_hit(mi.Vector3f(0.0, 0.0, 0.5), mi.Vector3f(0.0, 0.0, -1.0))
+    assert bool(np.array(hit)[0]) and float(np.array(t)[0]) == pytest.approx(0.5, rel=1e-5)
+
+
+def test_an_led_below_the_table_does_not_light_its_top():
+    """The table is opaque: diodes 15 mm below its top (z = −40 mm), aimed up at the point the ray
+    meets (inside their beams), add nothing to it."""
+    scene = scene_with(camera_dict())
+    low = scene.leds[0].model_copy(update={"positions_mm": ((30.0, 0.0, -40.0), (-20.0, 25.0, -40.0)),
+                                           "aim_point_mm": (0.0, 0.0, 0.0)})
+    scene = scene.model_copy(update={"leds": [low]})
+    renderer = CameraRenderer(scene, scene.cameras[0])
+    o, d = [3.0, -4.0, 80.0], np.array([-3.0, 4.0, -105.0]) / np.linalg.norm([-3.0, 4.0, -105.0])  # to (0, 0, −25)
+    radiance, _ = renderer._table(mi.Vector3f(*o), mi.Vector3f(*[float(v) for v in d]), mi.Float(0.3), mi.Bool(True))
+    assert float(np.array(radiance)[0]) == 0.0
+
+
+def test_render_statistics_count_the_camera_paths_and_their_scatterings():
+    """Every pixel of a camera that sees only skin sends spp paths in (the fast entry weight is
+    > 0); in a medium that does not scatter (μs = 0, one index throughout, no bottom it can reach)
+    each path goes straight down and ends at its first interaction, an absorption: as many
+    interactions as paths, none truncated."""
+    from render.walk import RegionOptics
+
+    camera = camera_dict(width_px=6, height_px=4, cx=2.5, cy=1.5, position_mm=[0.0, 0.0, 80.0])
+    scene = scene_with(camera)
+    renderer = CameraRenderer(scene, scene.cameras[0])
+    clear = RegionOptics.for_geometry(renderer.geometry, 0.5, 0.0, 0.0, 1.4)
+    image = renderer.render_band(940.0, spp=4, seed=1, optics=clear)
+    assert image.stats["paths"] == 6 * 4 * 4
+    assert image.stats["interactions"] == image.stats["paths"] and image.stats["truncated"] == 0.0
