@@ -7,6 +7,8 @@ one just past it. `Geometry.next_boundary` must give that distance and that regi
 `boundary_normal` the normal of that surface. The image tests reach these queries only through
 noisy renders, so a wrong end sphere, a joint between capsules or a cylinder root passed them.
 """
+import math
+
 import numpy as np
 import pytest
 
@@ -164,3 +166,25 @@ def test_next_boundary_and_its_normal_match_a_brute_force_march(build):
     assert (beyond_ref == stack.air_top).any() and (beyond_ref == stack.air_bottom).any()
     if stack.half_extent_mm is not None:
         assert (beyond_ref == stack.lost).any()
+
+
+def test_stack_and_vein_checks_name_the_field_and_keep_their_bounds():
+    """Depths increasing and > 0, only the last one infinite, a cylinder radius strictly between the
+    deepest finite boundary and infinity, a vein's layer in range, a tube of ≥ 2 points and r > 0."""
+    LayerStack((1.0, 5.0), kind="cylinder", radius_mm=5.001)
+    LayerStack((1.0, math.inf), kind="cylinder", radius_mm=1.001)
+    bad = [dict(bottoms_mm=(1.0, 5.0), kind="cylinder", radius_mm=5.0),
+           dict(bottoms_mm=(1.0, 5.0), kind="cylinder", radius_mm=math.inf),
+           dict(bottoms_mm=(1.0, 1.0)), dict(bottoms_mm=(0.0, 1.0)), dict(bottoms_mm=()),
+           dict(bottoms_mm=(math.inf, 2.0)), dict(bottoms_mm=(1.0,), kind="sphere")]
+    for kwargs in bad:
+        with pytest.raises(ValueError, match="LayerStack"):
+            LayerStack(**kwargs)
+    tube = VeinTube(np.array([[0.0, 0.0, -1.0], [0.0, 1.0, -1.0]]), 0.2, 1)
+    LayerStack((0.5, 2.0), veins=(tube,))
+    with pytest.raises(ValueError, match=r"veins\[0\].layer: must be in \[0, 0\]"):
+        LayerStack((2.0,), veins=(tube,))
+    for points, radius in ((np.array([[0.0, 0.0, -1.0]]), 0.2), (np.zeros((2, 2)), 0.2),
+                           (np.array([[0.0, 0.0, -1.0], [0.0, 1.0, -1.0]]), 0.0)):
+        with pytest.raises(ValueError, match="VeinTube"):
+            VeinTube(points, radius, 0)
