@@ -49,8 +49,8 @@ def regions(stack: LayerStack, q: np.ndarray) -> np.ndarray:
     if stack.kind == "planar":
         depth = -q[..., 2]
     else:
-        depth = RADIUS - np.hypot(q[..., 0], q[..., 2] + RADIUS)
-    out = np.searchsorted(np.asarray(BOTTOMS), depth, side="left")  # 0..n-1, n below the stack
+        depth = stack.radius_mm - np.hypot(q[..., 0], q[..., 2] + stack.radius_mm)
+    out = np.searchsorted(np.asarray(stack.bottoms_mm), depth, side="left")  # 0..n-1, n below the stack
     out = np.where(out >= n, stack.air_bottom, out)
     for k, vein in enumerate(stack.veins):
         pts = vein.points_mm
@@ -118,7 +118,7 @@ def expected_normal(stack: LayerStack, q: np.ndarray, region: np.ndarray, nxt: n
     if stack.kind == "planar":
         out = np.tile([0.0, 0.0, 1.0], (len(q), 1))
     else:
-        radial = np.c_[q[:, 0], np.zeros(len(q)), q[:, 2] + RADIUS]
+        radial = np.c_[q[:, 0], np.zeros(len(q)), q[:, 2] + stack.radius_mm]
         out = radial / np.linalg.norm(radial, axis=1, keepdims=True)
     vein_of = np.where(region >= n, region - n, nxt - n)
     for k, vein in enumerate(stack.veins):
@@ -188,3 +188,21 @@ def test_stack_and_vein_checks_name_the_field_and_keep_their_bounds():
                            (np.array([[0.0, 0.0, -1.0], [0.0, 1.0, -1.0]]), 0.0)):
         with pytest.raises(ValueError, match="VeinTube"):
             VeinTube(points, radius, 0)
+
+
+def test_a_thin_inner_core_of_a_cylinder_stack_is_still_a_boundary():
+    """Layers down to 4.5 mm in a 5 mm radius limb leave a 0.5 mm core about the axis: rays aimed
+    at the axis from inside the deepest layer meet its surface (air_bottom) where the march does."""
+    stack = LayerStack((1.0, 4.5), kind="cylinder", radius_mm=5.0)
+    rng = np.random.default_rng(9)
+    angle = rng.uniform(0, 2 * np.pi, 400)
+    r = rng.uniform(0.6, 0.9, 400)
+    p = np.c_[r * np.cos(angle), rng.uniform(-5, 5, 400), r * np.sin(angle) - 5.0]
+    d = np.c_[-np.cos(angle), np.zeros(400), -np.sin(angle)] + rng.normal(0, 0.2, (400, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    t_ref, beyond_ref, region = marched(stack, p, d)
+    assert np.all(region == 1) and (beyond_ref == stack.air_bottom).sum() > 100
+    t, nxt, _ = queried(stack, p, d, region)
+    found = np.isfinite(t_ref)
+    agree = np.where(found, (np.abs(t - t_ref) < 2e-3) & (nxt == beyond_ref), t > REACH - 1e-3)
+    assert agree.mean() > 0.99
