@@ -181,3 +181,39 @@ def test_render_statistics_count_the_camera_paths_and_their_scatterings():
     image = renderer.render_band(940.0, spp=4, seed=1, optics=clear)
     assert image.stats["paths"] == 6 * 4 * 4
     assert image.stats["interactions"] == image.stats["paths"] and image.stats["truncated"] == 0.0
+
+
+def test_the_table_phasor_turns_with_the_camera_table_led_path():
+    """A camera that sees only the table (a 1 mm skin patch), one diode, 30 MHz: each pixel's phasor
+    is its background radiance times e^{ikL}, k = 2πf/c and L the camera → table → diode path of
+    the pixel-centre ray (the spread inside a pixel moves the phase by < 0.01 rad). Also the
+    reported render time lies between 0 and the wall time of the call."""
+    import time
+
+    camera = camera_dict(width_px=8, height_px=6, cx=3.5, cy=2.5, position_mm=[0.0, 0.0, 100.0],
+                         look_at_mm=[0.0, 0.0, 0.0])
+    led = {"name": "one", "positions_mm": [[40.0, 10.0, 90.0]], "aim_point_mm": [0.0, 0.0, -25.0], "peak_nm": 940.0,
+           "fwhm_nm": 40.0, "radiant_intensity_mW_sr": 10.0, "half_angle_deg": 45.0}
+    scene = scenes.Scene.from_data({
+        "name": "table", "site": {"kind": "planar", "region": "forearm_anterior", "size_mm": [1.0, 1.0]},
+        "demographics": {"fitzpatrick": 2, "bmi": 30.0}, "leds": [led], "cameras": [camera],
+        "render": {"bands_nm": [940.0], "spp": 4}})
+    cam = scene.cameras[0]
+    start = time.perf_counter()
+    image = CameraRenderer(scene, cam, f_mod_hz=30e6).render_band(940.0, spp=4, seed=2)
+    elapsed = time.perf_counter() - start
+    assert 0 < image.stats["seconds"] <= elapsed
+    rot, trans = cam.extrinsics()
+    origin = -rot.T @ trans
+    v, u = np.mgrid[0:6, 0:8].astype(float)
+    d = np.stack([(u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, np.ones_like(u)], -1) @ rot
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    t = (-25.0 - origin[2]) / d[..., 2]
+    q = origin + t[..., None] * d
+    path = t + np.linalg.norm(np.array([40.0, 10.0, 90.0]) - q, axis=-1)
+    k = 2 * math.pi * 30e6 / 2.99792458e11
+    seen = image.background > 0
+    assert seen.sum() >= 40 and np.all(image.subsurface == 0)
+    phasor = image.phasor_re + 1j * image.phasor_im
+    np.testing.assert_allclose(np.abs(phasor[seen]), image.background[seen], rtol=1e-4)
+    np.testing.assert_allclose(np.angle(phasor[seen] * np.exp(-1j * k * path[seen])), 0.0, atol=0.01)
