@@ -217,3 +217,13 @@ def test_the_table_phasor_turns_with_the_camera_table_led_path():
     phasor = image.phasor_re + 1j * image.phasor_im
     np.testing.assert_allclose(np.abs(phasor[seen]), image.background[seen], rtol=1e-4)
     np.testing.assert_allclose(np.angle(phasor[seen] * np.exp(-1j * k * path[seen])), 0.0, atol=0.01)
+
+
+def test_a_progress_bar_only_when_asked_for():
+    """progress=False gives no bar (nothing is drawn on the console of a batch job)."""
+    from render.image import _progress
+
+    assert _progress(False, 4, "band") is None
+    bar = _progress(True, 4, "band")
+    assert bar is not None
+    bar.stop()
