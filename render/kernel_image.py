@@ -195,7 +195,9 @@ class KernelRenderer(CameraRenderer):
         once; only the tabulated profiles differ between batches. Without veins: the edges only."""
         gu, gv = grid.coordinates()
         edge_distances = self._edge_distances(gu, gv) if edge is not None else []
-        veins = [_polyline_distance(gu, gv, cu, cv, ch) for cu, cv, ch in self._vein_depths()] if with_veins else []
+        reach = max((p.distance_mm[-1] for per_vein in profiles for p in per_vein), default=0.0) + grid.cell
+        veins = ([_polyline_distance(gu, gv, cu, cv, ch, reach) for cu, cv, ch in self._vein_depths()]
+                 if with_veins else [])
         rows = np.arange(grid.shape[0])[:, None]
         cols = np.arange(grid.shape[1])[None, :]
         fields = []
@@ -381,21 +383,29 @@ def _interp(x: np.ndarray, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
     return np.interp(x, xp, fp)
 
 
-def _polyline_distance(gu: np.ndarray, gv: np.ndarray, cu: np.ndarray, cv: np.ndarray,
-                       ch: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Chart distance (mm) from points (gu, gv) to the polyline (cu, cv), and the polyline's depth
-    `ch` interpolated at the nearest point."""
+def _polyline_distance(gu: np.ndarray, gv: np.ndarray, cu: np.ndarray, cv: np.ndarray, ch: np.ndarray,
+                       reach_mm: float = math.inf) -> tuple[np.ndarray, np.ndarray]:
+    """Chart distance (mm) from the points of a regular grid (gu, gv: 2-D, u along columns, v along
+    rows) to the polyline (cu, cv), and the polyline's depth `ch` interpolated at the nearest point;
+    only points within `reach_mm` of a segment's bounding box are measured (the others keep inf)."""
     best = np.full(gu.shape, np.inf)
     depth = np.zeros(gu.shape)
+    u_axis, v_axis = gu[0], gv[:, 0]
     for k in range(len(cu) - 1):
         au, av = cu[k], cv[k]
         du, dv = cu[k + 1] - au, cv[k + 1] - av
+        cols = slice(*np.searchsorted(u_axis, [min(au, au + du) - reach_mm, max(au, au + du) + reach_mm]))
+        rows = slice(*np.searchsorted(v_axis, [min(av, av + dv) - reach_mm, max(av, av + dv) + reach_mm]))
+        pu, pv = gu[rows, cols], gv[rows, cols]
+        if pu.size == 0:
+            continue
         length2 = du * du + dv * dv
-        s = np.zeros(gu.shape) if length2 == 0 else np.clip(((gu - au) * du + (gv - av) * dv) / length2, 0, 1)
-        dist = np.hypot(gu - (au + s * du), gv - (av + s * dv))
-        closer = dist < best
-        best = np.where(closer, dist, best)
-        depth = np.where(closer, ch[k] + s * (ch[k + 1] - ch[k]), depth)
+        t = np.zeros(pu.shape) if length2 == 0 else np.clip(((pu - au) * du + (pv - av) * dv) / length2, 0, 1)
+        dist = np.hypot(pu - (au + t * du), pv - (av + t * dv))
+        window_best = best[rows, cols]
+        closer = dist < window_best
+        best[rows, cols] = np.where(closer, dist, window_best)
+        depth[rows, cols] = np.where(closer, ch[k] + t * (ch[k + 1] - ch[k]), depth[rows, cols])
     return best, depth
 
 
