@@ -189,3 +189,26 @@ def test_the_exact_interface_gives_the_smooth_surface_radiance_factor_to_within_
     reference, ref_se = forward_radiance_factor(paths=40_000, passes=2)
     exact, se = image_radiance_factor("exact", roughness=0.05, spp=1024)
     assert abs(exact - reference) <= 0.12 * reference + 4 * math.hypot(se, ref_se), (exact, se, reference, ref_se)
+
+
+@pytest.mark.parametrize("mode", ["fast", "exact"])
+def test_polarisers_scale_a_camera_paths_entry_weight_by_their_mean_transmittance(mode):
+    """Subsurface light is depolarised: with an LED and a camera polariser the entry weight of the
+    same camera paths is ((T1 + T2)/2)² times the unpolarised one, in either interface mode."""
+    leds = PointLights.single([0.0, 0.0, 100.0], [0.0, 0.0, -1.0], 0.5, 30.0)
+    polarised = PointLights(leds.positions_mm, leds.axes, leds.intensity_w_sr, leds.exponent,
+                            np.array([[1.0, 0.0, 0.0]]))
+    plain = SkinSurface(LightSampler(leds), mode=mode, roughness=0.3)
+    both = SkinSurface(LightSampler(polarised), mode=mode, roughness=0.3,
+                       camera_polarizer_axis=np.array([0.0, 1.0, 0.0]))
+    rng = np.random.default_rng(12)
+    n = 200
+    u1, u2 = mi.Float(rng.uniform(size=n).astype(np.float32)), mi.Float(rng.uniform(size=n).astype(np.float32))
+    to_camera = np.array([0.2, 0.1, 1.0]) / np.linalg.norm([0.2, 0.1, 1.0])
+    args = (vec(np.zeros((n, 3))), vec(np.tile([0.0, 0.0, 1.0], (n, 1))), vec(np.tile(to_camera, (n, 1))), u1, u2)
+    _, w_plain = plain.enter(*args)
+    _, w_both = both.enter(*args)
+    w_plain, w_both = np.array(w_plain), np.array(w_both)
+    t = (POLARIZER_T1 + POLARIZER_T2) / 2
+    assert (w_plain > 0).sum() > n / 2
+    np.testing.assert_allclose(w_both, t * t * w_plain, rtol=1e-5)
