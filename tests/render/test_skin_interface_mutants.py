@@ -181,9 +181,9 @@ def test_bad_mode_and_roughness_are_refused_with_their_range():
 def test_the_exact_interface_gives_the_smooth_surface_radiance_factor_to_within_an_eighth():
     """A quick version of test_image_radiometry's exact-interface check (which takes minutes): at
     GGX α 0.05 the `exact` (roughdielectric) image of the validation half-space has π L/E within
-    12 % + 4σ of the smooth-surface slab walk (one 1024 spp render, ~10 s). Guards the exit BTDF's division by cos θa (Mitsuba's
-    eval holds one cosine): without it, or with a floor of 1 instead of 1e-8, the 56° LED's
-    contribution drops by cos 56° = 0.56."""
+    12 % + 4σ of the smooth-surface slab walk (one 1024 spp render, ~10 s). Guards the exit
+    BTDF's division by cos θa (Mitsuba's eval holds one cosine): without it, or with a floor of 1
+    instead of 1e-8, the 56° LED's contribution drops by cos 56° = 0.56."""
     from render.validation import forward_radiance_factor, image_radiance_factor
 
     reference, ref_se = forward_radiance_factor(paths=40_000, passes=2)
