@@ -15,7 +15,7 @@ results/mutation.md; a rerun keeps the mutants already run (`--fresh` drops
 them). A mutant is run again when its module's source changed; when only the mapped tests changed,
 killed mutants keep their outcome if every old test id is still mapped, or if the test that
 killed them still is (tests are assumed to be strengthened, not weakened), and the survivors and
-timed-out ones are run again. `--sample N --seed S` runs a seeded random subset per module; `--budget-s` stops starting
+timed-out ones are run again (whether or not a new `--sample` draws them). `--sample N --seed S` runs a seeded random subset per module; `--budget-s` stops starting
 mutants after that many seconds, leaving the rest `pending`.
 """
 from __future__ import annotations
@@ -304,7 +304,11 @@ def main(argv: list[str] | None = None) -> int:
             tests = config["modules"][module]["tests"]
             module_sha = files_sha256(trees.paths[0], [module])
             tests_sha = files_sha256(trees.paths[0], sorted({t.split("::")[0] for t in tests}))
-            done = reusable(previous.get("modules", {}).get(module, {}), module_sha, tests_sha, tests)
+            before = previous.get("modules", {}).get(module, {})
+            done = reusable(before, module_sha, tests_sha, tests)
+            # mutants run before stay measured: those whose outcome no longer holds run again, sampled or not
+            ran_before = {m["key"] for m in before.get("mutants", []) if m["outcome"] != "pending"} \
+                if before.get("module_sha256") == module_sha else set()
             status, baseline_s, failed = run_tests(trees.paths[0], tests, timeout_s=1800)
             if status != "passed":
                 raise RuntimeError(f"{module}: the mapped tests fail without a mutant ({failed})")
@@ -321,7 +325,7 @@ def main(argv: list[str] | None = None) -> int:
                     mutants[k] = Mutant(**{f: done[mutant.key][f] for f in Mutant.__dataclass_fields__})
                     if mutants[k].outcome == "equivalent":
                         mutants[k].outcome = "survived"  # re-triaged against equivalent.toml below
-                elif k in chosen:
+                elif k in chosen or mutant.key in ran_before:
                     todo.append(mutant)
             print(f"{module}: {len(mutants)} mutants, {len(todo)} to run, tests {baseline_s:.0f} s unmutated, "
                   f"timeout {timeout_s:.0f} s", flush=True)
