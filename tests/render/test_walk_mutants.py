@@ -128,3 +128,17 @@ def test_paths_stopped_at_max_depth_are_reported_as_the_truncation_loss():
     se = math.sqrt(escape * (1 - escape) / n)
     assert r.Rd == pytest.approx(escape, abs=4 * se)
     assert r.truncated == pytest.approx(1 - r.Rd, abs=1e-5)
+
+
+def test_a_pixels_tof_phasor_never_exceeds_its_radiance():
+    """|Σ w e^{ikL}| ≤ Σ w: at 30 MHz every pixel's phasor (glare, table and subsurface paths) is at
+    most its radiance, and close to it (kL ≈ 0.1 rad over these paths); guards the walk's phasor
+    sums, which only the TOF renders see."""
+    from render.image import CameraRenderer
+    from render.probe_scenes import strip_scene
+
+    scene = strip_scene()
+    image = CameraRenderer(scene, scene.cameras[0], f_mod_hz=30e6).render_band(940.0, spp=4, seed=3)
+    magnitude = np.hypot(image.phasor_re, image.phasor_im)
+    assert np.all(magnitude <= image.radiance * (1 + 1e-5) + 1e-12)
+    assert image.subsurface.mean() > image.glare.mean() and np.all(magnitude > 0.5 * image.radiance)
