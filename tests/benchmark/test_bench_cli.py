@@ -10,7 +10,8 @@ from benchmark.cli import main
 from render.dataset import generate
 
 TINY = {"cameras[0].width_px": 48, "cameras[0].height_px": 40, "cameras[0].fx": 180.0, "cameras[0].fy": 180.0,
-        "cameras[0].cx": 23.5, "cameras[0].cy": 19.5, "render.spp": 16, "render.similarity": True}
+        "cameras[0].cx": 23.5, "cameras[0].cy": 19.5, "render.similarity": True,
+        "render.kernel.kernel_photons": 100_000, "render.kernel.profile_photons_per_bin": 2_000}
 METHODS = "principal_curvature,sato"
 
 

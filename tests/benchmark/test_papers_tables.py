@@ -109,7 +109,15 @@ def test_vein_shadow_and_segment_noise():
     r[footprint] = [1.9, 1.9, 1.8, 2.0]
     shadow, se = vein_shadow(r, t, footprint)
     assert shadow == pytest.approx(1 - 7.6 / 8.0)
-    assert se == pytest.approx(np.std([0.95, 0.95, 0.9, 1.0], ddof=1) / 2)
+    assert math.isnan(se)  # one image: no passes to take an error from
+    # passes (n, H, W): δ from their means, its error from the spread of the per-pass δ
+    passes_r = np.stack([r * 0.99, r * 1.01, r * 1.0])
+    passes_t = np.stack([t, t * 1.02, t])
+    shadow, se = vein_shadow(passes_r, passes_t, footprint)
+    per_pass = [1 - 0.99 * 7.6 / 8.0, 1 - 1.01 * 7.6 / (8.0 * 1.02), 1 - 7.6 / 8.0]
+    mean_r, mean_t = passes_r.mean(axis=0)[footprint].sum(), passes_t.mean(axis=0)[footprint].sum()
+    assert shadow == pytest.approx(1 - mean_r / mean_t)
+    assert se == pytest.approx(np.std(per_pass, ddof=1) / math.sqrt(3))
     emva = load_sensor("firefly_mv_stereo").left.emva
     e, exposure, pixels = 6400.0, 0.005, 200.0
     variance = e + emva.dark_current_at() * exposure + emva.read_noise_e**2 + (emva.prnu_fraction * e) ** 2

@@ -14,7 +14,7 @@ from render.sensors.quadrature import band_weights, band_weights_integrand
 
 #: Exposures that put skin under one 10 mW/sr LED 85 mm away at ~3e4 e- (Goldeye, full well 2e5;
 #: the brightest pixel stays below it at twice the LED intensity)
-#: and ~6e3 e- (Firefly MV, full well 2e4; spp 8 leaves ~30 % per-pixel render noise).
+#: and ~6e3 e- (Firefly MV, full well 2e4); rendered by the default kernel estimator with small tables.
 SWIR_EXPOSURE_S = 2e-4
 NIR_EXPOSURE_S = 0.015
 
@@ -45,7 +45,8 @@ def tiny_scene(cameras=None, leds=None, size_mm=(60.0, 60.0), veins=True, **rend
     data = {"name": "tiny", "site": {"kind": "planar", "region": "forearm_anterior", "size_mm": list(size_mm)},
             "demographics": {"fitzpatrick": 3, "bmi": 30.0}, "veins": [vein] if veins else [],
             "leds": leds or [led()], "cameras": cameras or [cam("swir")],
-            "render": {"bands_nm": [940.0], "spp": 8, "similarity": True, "seed": 0, **render}}
+            "render": {"bands_nm": [940.0], "spp": 8, "similarity": True, "seed": 0,
+                       "kernel": {"kernel_photons": 100_000, "profile_photons_per_bin": 2_000}, **render}}
     return scenes.Scene.from_data(data)
 
 
@@ -79,7 +80,8 @@ def test_capture_end_to_end(two_cameras):
     nir_filter = camera_sensor(scene, scene.cameras[1]).filter
     passband = (nir_filter.cwl_nm, nir_filter.fwhm_nm, nir_filter.shape, nir_filter.blocking_od)
     assert passband == (940.0, 100.0, "flat_top", 4.0)
-    assert shot.stats["spp"] == 8 and shot.stats["interactions"] > 0
+    assert shot.stats["estimator"] == "kernel" and shot.stats["spp"] == scene.render.kernel.sub_samples
+    assert shot.stats["interactions"] > 0
     assert shot.stats["code_version"].startswith(importlib.metadata.version("veinbench"))
     np.testing.assert_allclose(shot.centrelines["v"], [[0.0, -25.0, -2.5], [0.0, 25.0, -2.5]])
     assert shot.control_points.reference_camera == "swir" and shot.control_points.world_mm.shape == (10, 3)

@@ -1,4 +1,5 @@
-"""Rendered TOF skin bias against the independent Monte Carlo (project issue 11).
+"""Rendered TOF skin bias of the reference walk against the independent Monte Carlo (project issue
+11; the kernel estimator's is checked against the same code in tests/render/test_kernel_image.py).
 
 Scene of tests/render/test_tof_render.py's `skin_bias_mm({})`: planar forearm patch, Fitzpatrick III,
 BMI 25, 850 nm, the SR4000 with its own source on the skin normal, full anisotropy (similarity off).
@@ -38,7 +39,7 @@ def rendered_bias_mm(distance_mm: float, seed: int) -> tuple[float, float]:
     sensor = load_sensor("sr4000")
     light = sensor.illumination
     renderer = tof_renderer(scene, camera, light.radiant_intensity_w_sr, light.half_angle_deg,
-                            sensor.modulation_frequency_hz)
+                            sensor.modulation_frequency_hz, estimator="reference")
     image = renderer.render_band(850.0, spp=64, seed=seed)
     measured = phasor_depth_mm(image.phasor_re, image.phasor_im, sensor.modulation_frequency_hz)
     radial = np.linalg.norm(camera_truth(scene, camera).surface_point_mm - np.array(camera.position_mm), axis=-1)

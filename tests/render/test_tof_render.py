@@ -26,7 +26,8 @@ def tof_camera(x_mm, height_mm, f, width=40, height=32, **distortion):
 def scene_data(size_mm, camera, **render):
     return {"name": "tof", "site": {"kind": "planar", "region": "forearm_anterior", "size_mm": size_mm},
             "demographics": {"fitzpatrick": 3, "bmi": 25.0}, "cameras": [camera],
-            "render": {"bands_nm": [850.0], "spp": 16, "similarity": True, "seed": 0, **render}}
+            "render": {"bands_nm": [850.0], "spp": 16, "similarity": True, "seed": 0,
+                       "kernel": {"kernel_photons": 400_000, "profile_photons_per_bin": 4_000}, **render}}
 
 
 def central(a, half=(8, 10)):
