@@ -84,7 +84,7 @@ def test_skin_hit_on_the_patch_and_on_the_forearm_is_the_ray_intersection():
     rng = np.random.default_rng(7)
     o = np.array([5.0, -3.0, 90.0])
     target = np.c_[rng.uniform(-50, 50, 350), rng.uniform(-70, 70, 350), np.zeros(350)]  # around the skin
-    d = np.r_[target - o, rng.normal(size=(50, 3)) * [1, 1, 0.2] + [0, 0, 0.5]]  # and some going up
+    d = np.r_[target - o, o - target[:50]]  # and some going up, away from points on the patch
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     cases = (({"kind": "planar", "region": "forearm_anterior", "size_mm": [60.0, 40.0]}, "planar"),
              ({"kind": "forearm", "region": "forearm_anterior", "radius_mm": 35.0, "length_mm": 100.0}, "cylinder"))
@@ -180,6 +180,12 @@ def test_render_statistics_count_the_camera_paths_and_their_scatterings():
     clear = RegionOptics.for_geometry(renderer.geometry, 0.5, 0.0, 0.0, 1.4)
     image = renderer.render_band(940.0, spp=4, seed=1, optics=clear)
     assert image.stats["paths"] == 6 * 4 * 4
+    # two passes: the standard error of their mean is half their difference; W mm⁻² → W m⁻² is 10⁶
+    assert image.passes.shape[0] == 2
+    np.testing.assert_allclose(image.stderr, np.abs(image.passes[1] - image.passes[0]) / 2, rtol=1e-9)
+    from render.image import PER_MM2_TO_PER_M2
+
+    assert PER_MM2_TO_PER_M2 == 1e6
     assert image.stats["interactions"] == image.stats["paths"] and image.stats["truncated"] == 0.0
 
 

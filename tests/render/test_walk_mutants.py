@@ -142,3 +142,13 @@ def test_a_pixels_tof_phasor_never_exceeds_its_radiance():
     magnitude = np.hypot(image.phasor_re, image.phasor_im)
     assert np.all(magnitude <= image.radiance * (1 + 1e-5) + 1e-12)
     assert image.subsurface.mean() > image.glare.mean() and np.all(magnitude > 0.5 * image.radiance)
+
+
+def test_one_photon_at_a_time_is_followed_to_its_end():
+    """Forty passes of one photon each in a non-absorbing half-space: each photon escapes or is
+    truncated at max_depth, so Rd + truncated = 1 exactly, also for the photons that outlive the
+    walk's first chunk of 256 steps (guards the loop's stop once no lane is left)."""
+    from render.slab import simulate_slab
+
+    r = simulate_slab(0.0, 10.0, 0.0, 1.0, math.inf, paths=40, passes=40, max_depth=3000, seed=5)
+    assert r.Rd + r.truncated == pytest.approx(1.0, abs=1e-6)
