@@ -1,10 +1,13 @@
 """Every registered method on a RENDERED easy scene with exact ground truth: precision and recall above floors.
 
-The frame: preset `easy-veins-940` (scenes/presets), captured once by `render.capture` (Monte Carlo at
-the preset's 128 spp with the similarity relation, seed 1) through the GoldEye P-032 sensor model:
+The frame: preset `easy-veins-940` (scenes/presets), captured once by `render.capture` (the default kernel
+estimator with the similarity relation, seed 1; until December 2026 the reference walk at 128 spp)
+through the GoldEye P-032 sensor model:
 160 x 128 px at 0.2 mm/px, four veins 12-15 px wide whose tops lie 0.8-1.0 mm below thin skin,
-Fitzpatrick II, 940 nm LEDs, crossed polarisers; local vein contrast 5-10 %, ~10 % Monte Carlo noise
-per pixel (from neighbouring-pixel differences). The image is the frame in digital numbers over
+Fitzpatrick II, 940 nm LEDs, crossed polarisers; local vein contrast 5-10 %, ~0.1 % render noise per
+pixel (the sensor's shot noise dominates). On these clean frames most methods gained recall over the
+reference walk's noisy ones (k-means 0.54 -> 0.90, learned_pixel 0.36 -> 0.76); Miura's maximum
+curvature lost it (0.16 -> 0.06): without noise only the strongest valleys keep a positive score. The image is the frame in digital numbers over
 2^14 - 1, as the datasets give it. Truth is `render.truth`'s vein-id mask (geometry only).
 
 The ROI, given to the methods and used for scoring, is the skin more than 2 mm (10 px) inside the
@@ -41,7 +44,21 @@ SEED = 1
 RIM_PX = 10
 
 CASES = [
-    # method, precision floor, recall floor   [mean P / R on seeds 1-3; lowest P / R]
+    # method, precision floor, recall floor: 3/4 of the lowest on seeds 1-3 (kernel frames, December 2026)
+    #   [mean P / R on seeds 1-3; lowest P / R]
+    ("chen2013", 0.75, 0.25),  # [1.00 / 0.355; 1.000 / 0.336]
+    ("fernandez2017_kmeans", 0.67, 0.67),  # [0.93 / 0.902; 0.896 / 0.894]
+    ("fernandez2017_max_curvature", 0.73, 0.07),  # [0.99 / 0.104; 0.984 / 0.099]
+    ("frangi", 0.75, 0.30),  # [1.00 / 0.422; 1.000 / 0.406]
+    ("kmeans", 0.69, 0.39),  # [0.95 / 0.537; 0.924 / 0.523]
+    ("learned_pixel", 0.75, 0.56),  # [1.00 / 0.763; 1.000 / 0.758]
+    ("max_curvature", 0.75, 0.04),  # [1.00 / 0.059; 1.000 / 0.059]
+    ("meijering", 0.75, 0.48),  # [1.00 / 0.645; 1.000 / 0.642]
+    ("principal_curvature", 0.75, 0.42),  # [1.00 / 0.567; 1.000 / 0.567]
+    ("repeated_line_tracking", 0.70, 0.38),  # [0.94 / 0.544; 0.941 / 0.517]
+    ("sato", 0.75, 0.45),  # [1.00 / 0.611; 1.000 / 0.605]
+    ("wide_line_detector", 0.74, 0.46),  # [1.00 / 0.662; 0.999 / 0.616]
+]
     ("chen2013", 0.75, 0.22),  # [1.00 / 0.317; 0.996 / 0.302]
     ("fernandez2017_kmeans", 0.42, 0.40),  # [0.57 / 0.540; 0.564 / 0.538]
     ("fernandez2017_max_curvature", 0.74, 0.11),  # [0.99 / 0.159; 0.992 / 0.156]
