@@ -6,7 +6,7 @@ through the GoldEye P-032 sensor model:
 160 x 128 px at 0.2 mm/px, four veins 12-15 px wide whose tops lie 0.8-1.0 mm below thin skin,
 Fitzpatrick II, 940 nm LEDs, crossed polarisers; local vein contrast 5-10 %, ~0.1 % render noise per
 pixel (the sensor's shot noise dominates). On these clean frames most methods gained recall over the
-reference walk's noisy ones (k-means 0.54 -> 0.90, learned_pixel 0.36 -> 0.76); Miura's maximum
+reference walk's noisy ones (k-means 0.54 -> 0.90, learned_pixel 0.36 -> 0.55); Miura's maximum
 curvature lost it (0.16 -> 0.06): without noise only the strongest valleys keep a positive score. The image is the frame in digital numbers over
 2^14 - 1, as the datasets give it. Truth is `render.truth`'s vein-id mask (geometry only).
 
@@ -51,26 +51,13 @@ CASES = [
     ("fernandez2017_max_curvature", 0.73, 0.07),  # [0.99 / 0.104; 0.984 / 0.099]
     ("frangi", 0.75, 0.30),  # [1.00 / 0.422; 1.000 / 0.406]
     ("kmeans", 0.69, 0.39),  # [0.95 / 0.537; 0.924 / 0.523]
-    ("learned_pixel", 0.75, 0.56),  # [1.00 / 0.763; 1.000 / 0.758]
+    ("learned_pixel", 0.75, 0.39),  # [1.00 / 0.550; 1.000 / 0.530] (the test's phantom-trained weights)
     ("max_curvature", 0.75, 0.04),  # [1.00 / 0.059; 1.000 / 0.059]
     ("meijering", 0.75, 0.48),  # [1.00 / 0.645; 1.000 / 0.642]
     ("principal_curvature", 0.75, 0.42),  # [1.00 / 0.567; 1.000 / 0.567]
     ("repeated_line_tracking", 0.70, 0.38),  # [0.94 / 0.544; 0.941 / 0.517]
     ("sato", 0.75, 0.45),  # [1.00 / 0.611; 1.000 / 0.605]
     ("wide_line_detector", 0.74, 0.46),  # [1.00 / 0.662; 0.999 / 0.616]
-]
-    ("chen2013", 0.75, 0.22),  # [1.00 / 0.317; 0.996 / 0.302]
-    ("fernandez2017_kmeans", 0.42, 0.40),  # [0.57 / 0.540; 0.564 / 0.538]
-    ("fernandez2017_max_curvature", 0.74, 0.11),  # [0.99 / 0.159; 0.992 / 0.156]
-    ("frangi", 0.73, 0.21),  # [0.98 / 0.286; 0.970 / 0.281]
-    ("kmeans", 0.51, 0.30),  # [0.69 / 0.407; 0.684 / 0.405]
-    ("learned_pixel", 0.75, 0.26),  # [1.00 / 0.360; 0.998 / 0.351]
-    ("max_curvature", 0.74, 0.12),  # [0.99 / 0.164; 0.990 / 0.160]
-    ("meijering", 0.71, 0.48),  # [0.96 / 0.644; 0.949 / 0.639]
-    ("principal_curvature", 0.69, 0.47),  # [0.93 / 0.641; 0.914 / 0.624]
-    ("repeated_line_tracking", 0.54, 0.25),  # [0.73 / 0.336; 0.727 / 0.329]
-    ("sato", 0.72, 0.41),  # [0.98 / 0.566; 0.964 / 0.552]
-    ("wide_line_detector", 0.48, 0.40),  # [0.64 / 0.533; 0.641 / 0.528]
 ]
 
 

@@ -26,7 +26,7 @@ from scenes import load_scene
 
 TINY = {"cameras[0].width_px": 32, "cameras[0].height_px": 24, "cameras[0].cx": 16, "cameras[0].cy": 12,
         "cameras[0].fx": 120, "cameras[0].fy": 120, "cameras[0].exposure_s": 1e-5,
-        "render.kernel.kernel_photons": 20000, "render.kernel.profile_photons_per_bin": 400,
+        "render.estimator": "kernel", "render.kernel.kernel_photons": 20000, "render.kernel.profile_photons_per_bin": 400,
         "render.similarity": True}  # every setting of the bench-small recipe, so CLI and API runs agree
 N = 6
 
