@@ -31,8 +31,9 @@ from skimage.morphology import skeletonize
 import detectors
 
 from .config import DeviceConfig
-from .hal import DeviceDisconnected, DeviceError, DeviceHalted, DeviceTimeout, SwirTofCalibration, SwirTofFrames
+from .hal import DeviceError, DeviceHalted, DeviceTimeout, SwirTofCalibration, SwirTofFrames
 from .registration import Registration, edge_pixels, fit_registration, nan_median
+from .recovery import ProcedureFailure, RecoveringCalls
 from .safety import SafetyAbort, SafetyMonitor
 
 __all__ = ["LocalisationProcedure", "LocalisationResult", "ProcedureFailure", "VeinMap3D"]
@@ -43,10 +44,6 @@ EDGE_MARGIN_PX = 3
 CLIPPED_LEVEL = 0.98
 #: Steps of the TOF auto-exposure (each halves the integration time).
 TOF_EXPOSURE_STEPS = 6
-
-
-class ProcedureFailure(Exception):
-    """The procedure cannot go on for a reason that is not a fault condition (no vein, no light)."""
 
 
 @dataclass
@@ -115,7 +112,7 @@ def _mean_surface(frames: list[SwirTofFrames], settings) -> tuple[np.ndarray, np
     return surface, valid
 
 
-class LocalisationProcedure:
+class LocalisationProcedure(RecoveringCalls):
     """Runs once: `LocalisationProcedure(devices, config).run()`; `devices` has `swir_tof`, `leds`,
     `watchdog` and the clock (as `device.backends.Devices`)."""
 
@@ -149,29 +146,6 @@ class LocalisationProcedure:
 
     def _kick(self) -> None:
         self.devices.watchdog.kick()
-
-    def _wait(self, seconds: float) -> None:
-        end = self.clock.now + seconds
-        while self.clock.now < end - 1e-12:
-            self._kick()
-            self.clock.advance(min(self.settings.cycle_s, end - self.clock.now))
-
-    def _call(self, device: Any, name: str, method: str, *args: Any) -> Any:
-        """`device.method(*args)`, reconnecting through a lost link up to the recovery limit."""
-        while True:
-            self._kick()
-            try:
-                result = getattr(device, method)(*args)
-            except DeviceDisconnected as err:
-                self.safety.report("device_disconnected", {"device": name, "error": str(err)})
-                self._wait(self.settings.cycle_s)
-                try:
-                    device.open()
-                except DeviceDisconnected:
-                    pass
-                continue
-            self.safety.clear("device_disconnected")
-            return result
 
     def _check_devices(self) -> None:
         if self.clock.now - self._started > self.settings.time_limit_s:

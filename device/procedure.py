@@ -29,6 +29,7 @@ from .hal import DeviceDisconnected, DeviceError, DeviceHalted, DeviceTimeout, S
 from .localise import Scan, SiteEstimate, localise_site, normalise_frames, scan_veins
 from .needle_vision import NeedleObservation, measure_needle
 from .robot import NeedleKinematics, insertion_direction
+from .recovery import ProcedureFailure, RecoveringCalls
 from .safety import SafetyAbort, SafetyMonitor
 from .stereo_geometry import StereoGeometry
 
@@ -54,11 +55,6 @@ MAX_CORRECTIONS = 4
 RETRACT_NEAR_HOME_MM = 2.0
 #: Longest the safe stop waits for a fail-safe retraction (s): stroke / slowest insertion speed.
 FAIL_SAFE_WAIT_S = 6.0
-
-
-class ProcedureFailure(Exception):
-    """The procedure cannot go on for a reason that is not a safety condition (no vein, no site
-    within reach, no flashback)."""
 
 
 @dataclass(frozen=True)
@@ -102,7 +98,7 @@ class ProcedureResult:
     references: dict[str, float]
 
 
-class Procedure:
+class Procedure(RecoveringCalls):
     """Runs once: `Procedure(devices, config).run()`; `devices` has stereo, leds, polarizer, robot,
     watchdog and the clock (as `device.backends.Devices`)."""
 
@@ -143,35 +139,6 @@ class Procedure:
     def _kick(self) -> None:
         if self._feed_watchdog:
             self.devices.watchdog.kick()
-
-    def _wait(self, seconds: float) -> None:
-        """Let time pass in control cycles, feeding the watchdog."""
-        end = self.clock.now + seconds
-        while self.clock.now < end - 1e-12:
-            self._kick()
-            self.clock.advance(min(self.settings.cycle_s, end - self.clock.now))
-
-    # -- device calls with recovery ------------------------------------------------------------------
-    def _call(self, device: Any, name: str, method: str, *args: Any, retry: bool = True) -> Any:
-        """`device.method(*args)`, reconnecting through a lost link for up to the recovery limit
-        (with `retry` False a lost link is reported and re-raised, for commands that must be
-        re-checked before they are sent again)."""
-        while True:
-            self._kick()
-            try:
-                result = getattr(device, method)(*args)
-            except DeviceDisconnected as err:
-                self.safety.report("device_disconnected", {"device": name, "error": str(err)})
-                if not retry:
-                    raise
-                self._wait(self.settings.cycle_s)
-                try:
-                    device.open()
-                except DeviceDisconnected:
-                    pass
-                continue
-            self.safety.clear("device_disconnected")
-            return result
 
     def _check_devices(self) -> None:
         """Conditions any device reports by itself (asked right before each motion), and the time limit."""

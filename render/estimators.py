@@ -6,7 +6,7 @@
   (`render.image.CameraRenderer`): every camera sample starts a random walk; unbiased for every
   interface and scene, and what the kernel is validated against (results/kernel_validation.md).
 
-A scene chooses with `render.estimator` (None: by its interface, `RenderSettings.image_estimator`).
+A scene chooses with `render.estimator` (None: by its interface, `render.estimators.estimator_name`).
 """
 from __future__ import annotations
 

@@ -47,7 +47,7 @@ class RenderSettings(BaseModel):
     bands_nm: Annotated[list[Annotated[float, interval(470, 1700, "nm")]], Field(min_length=1)] = [940.0]
     #: Image estimator (`render.estimators`): `kernel` (Monte Carlo tables of the skin reused by
     #: every pixel; `fast` interface only) or `reference` (the brute-force walk); None: `kernel`
-    #: with the fast interface, `reference` with the exact one (`image_estimator`).
+    #: with the fast interface, `reference` with the exact one (`render.estimators.estimator_name`).
     estimator: Literal["kernel", "reference"] | None = None
     kernel: KernelSettings = KernelSettings()
     #: Paths per pixel of the `reference` estimator (the kernel's sub-pixel samples are `kernel.sub_samples`).
@@ -79,8 +79,3 @@ class RenderSettings(BaseModel):
                              "estimator 'reference'")
         return self
 
-    @property
-    def image_estimator(self) -> str:
-        """The estimator to use: `estimator`, or by default `kernel` with the fast interface and
-        `reference` with the exact one."""
-        return self.estimator or ("kernel" if self.interface == "fast" else "reference")
