@@ -4,62 +4,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import time
 from pathlib import Path
 from typing import Any
 
-import cv2
 import numpy as np
 
 from detectors import preprocess, registry
+from detectors.image_io import read_image, write_png
 from detectors.veinmap import VeinMap
 
 #: Overlay colours (BGR): vein pixels are tinted red, centrelines drawn yellow.
 VEIN_BGR = np.array([40, 40, 255], np.float32)
 CENTRELINE_BGR = np.array([0, 255, 255], np.uint8)
-
-
-def read_image(path: Path) -> np.ndarray:
-    """A grey-level image in [0, 1] from PNG/TIFF/JPEG (8 or 16 bit), OpenEXR or .npy (colour -> grey)."""
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"image: no file {path}")
-    suffix = path.suffix.lower()
-    if suffix == ".npy":
-        data = np.load(path, allow_pickle=False)
-    elif suffix == ".exr":
-        import OpenEXR
-
-        with OpenEXR.File(str(path)) as exr:
-            channels = exr.channels()
-            name = next((c for c in ("Y", "L", "R", "RGB", "RGBA") if c in channels), next(iter(channels)))
-            data = np.array(channels[name].pixels)
-    else:
-        data = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
-        if data is None:
-            raise ValueError(f"image: cannot read {path} (not an image OpenCV knows)")
-    if data.ndim == 3:
-        data = data[..., :3].mean(axis=2) if suffix in (".npy", ".exr") else cv2.cvtColor(data[..., :3], cv2.COLOR_BGR2GRAY)
-    if data.dtype == np.uint8:
-        return data.astype(np.float32) / 255.0
-    if data.dtype == np.uint16:
-        return data.astype(np.float32) / 65535.0
-    if data.dtype == bool:
-        return data.astype(np.float32)
-    return data.astype(np.float32)
-
-
-def write_png(path: Path, array: np.ndarray) -> None:
-    """Encode as PNG and write atomically (temporary name, then rename)."""
-    path = Path(path)
-    ok, encoded = cv2.imencode(".png", array)
-    if not ok:
-        raise ValueError(f"out: cannot encode an array of shape {array.shape} as PNG")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(encoded.tobytes())
-    os.replace(tmp, path)
 
 
 def overlay(image: np.ndarray, veins: VeinMap) -> np.ndarray:

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from detectors.image_io import read_image
 from detectors.learned.features import FeatureConfig, pixel_features
 from detectors.learned.model import PixelModel, default_weights_path
 
@@ -45,8 +46,6 @@ def _callable_source(spec: str) -> Iterable[Pair]:
 
 
 def _folder_source(folder: Path) -> Iterable[Pair]:
-    from detectors.cli import read_image
-
     images = sorted(p for p in folder.iterdir() if p.stem.endswith("_image"))
     if not images:
         raise ValueError(f"source: no NAME_image.png/.npy files in {folder}")
