@@ -6,8 +6,10 @@ a detector that raises, crashes, returns an unusable output or exceeds the budge
 failed with the reason and does not stop the others. Scores are the per-image metrics of
 :mod:`benchmark.metrics` inside the ROI, averaged over images with seeded bootstrap intervals
 (:mod:`benchmark.stats`), plus per-vein recall, and the same stratified by Fitzpatrick type, BMI
-class and band (per image) and by vein depth and diameter (per vein). Methods are ranked by F1, then
-MCC. :func:`check_against` compares a new leaderboard with the committed one.
+class band and depth (per image) and by vein depth and diameter (per vein). Methods are ranked by F1,
+then MCC; for every adjacent pair of the ranking (and rank 1 against rank 5) a paired bootstrap over
+the same resampled images says whether their F1 differs (``pairs``; per-image F1 and MCC are kept for
+it, aligned with ``sample_ids``). :func:`check_against` compares a new leaderboard with the committed one.
 """
 from __future__ import annotations
 
@@ -19,19 +21,33 @@ import os
 import time
 from collections import defaultdict
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from benchmark.metrics import LOWER_IS_BETTER, image_metrics, per_vein_recall
-from benchmark.stats import Interval, bin_label, summarise
+from benchmark.stats import (
+    Interval,
+    bin_label,
+    bootstrap_indices,
+    interval_excludes_zero,
+    label_sort_key,
+    paired_difference,
+    summarise,
+)
 from render.provenance import code_version
 
-SCHEMA_VERSION = 1
+#: 2 added ``sample_ids``, each method's ``per_image`` scores and ``pairs``; version 1 files still load.
+SCHEMA_VERSION = 2
+READABLE_SCHEMA_VERSIONS = (1, 2)
 JSON_NAME = "leaderboard.json"
 MARKDOWN_NAME = "leaderboard.md"
+#: The per-image scores kept in each method's record (for the paired comparisons), aligned with ``sample_ids``.
+PER_IMAGE_METRICS = ("f1", "mcc")
+#: The ranks compared besides adjacent ones (1-based): the issue's "top above the 5th".
+EXTRA_PAIRS = ((1, 5),)
 #: Absolute tolerance floor of the regression check (metric units, scores in [0, 1] or [-1, 1]).
 MIN_REGRESSION_TOLERANCE = 0.01
 
@@ -101,7 +117,9 @@ class Sample:
 class Strata:
     """Bin edges of the continuous stratification covariates (last edge may be inf)."""
 
-    vein_depth_edges_mm: tuple[float, ...] = (0.0, 1.0, 2.0, 3.0, 5.0, math.inf)
+    #: Vein top depth below the skin surface (mm): per vein for recall, per image (pixel-weighted
+    #: mean over the frame's veins) for F1.
+    vein_depth_edges_mm: tuple[float, ...] = (0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, math.inf)
     vein_diameter_edges_mm: tuple[float, ...] = (0.0, 1.0, 2.0, 3.0, 4.0, math.inf)
     #: WHO adult BMI classes (kg m^-2): underweight, normal, overweight, obese.
     bmi_edges: tuple[float, ...] = (0.0, 18.5, 25.0, 30.0, math.inf)
@@ -123,13 +141,24 @@ class Regression:
         return f"{self.method}: {self.metric} {self.detail}"
 
 
+def as_sample(frame: Any) -> Sample:
+    """``frame`` as a :class:`Sample`: a Sample as it is, else any object with the Sample's fields
+    (e.g. ``render.dataset.leaderboard.Frame``), checked by the Sample's validation."""
+    if isinstance(frame, Sample):
+        return frame
+    missing = [f.name for f in fields(Sample) if not hasattr(frame, f.name)]
+    if missing:
+        raise TypeError(f"samples: {type(frame).__name__} lacks the Sample fields {missing}")
+    return Sample(**{f.name: getattr(frame, f.name) for f in fields(Sample)})
+
+
 class _MethodFailed(Exception):
     """A detector failed on the benchmark (the message says on which sample and how)."""
 
 
 def run_leaderboard(
     methods: Mapping[str, Detector],
-    samples: Sequence[Sample],
+    samples: Sequence[Any],
     dataset_hash: str,
     timeout_s_per_frame: float,
     *,
@@ -142,7 +171,7 @@ def run_leaderboard(
 ) -> dict[str, Any]:
     """Score every detector of ``methods`` (name -> callable) on ``samples`` and rank them.
 
-    Each frame must finish within ``timeout_s_per_frame`` seconds (wall clock, measured in the
+    ``samples`` are :class:`Sample` or objects with its fields (:func:`as_sample`). Each frame must finish within ``timeout_s_per_frame`` seconds (wall clock, measured in the
     method's worker), or the method is recorded as failed. Bootstrap intervals use ``seed``. When
     ``out_dir`` is given the result is also written there (:func:`write_leaderboard`). Returns the
     leaderboard as a JSON-ready dict (see ``results/leaderboard.json``).
@@ -151,12 +180,17 @@ def run_leaderboard(
         raise ValueError(f"timeout_s_per_frame must be > 0 s, got {timeout_s_per_frame}")
     if len(samples) == 0:
         raise ValueError("samples must hold at least one sample")
+    samples = [as_sample(sample) for sample in samples]
+    ids = [sample.id for sample in samples]
+    if len(set(ids)) != len(ids):
+        raise ValueError("samples: every sample id must be unique")
     if not methods:
         raise ValueError("methods must name at least one detector")
     summary_args = {"seed": seed, "n_resamples": n_resamples, "confidence": confidence}
     records = {}
     for name, detect in methods.items():
         records[name] = _evaluate(detect, samples, timeout_s_per_frame, strata, tolerance_px, summary_args)
+    ranking = rank_methods(records)
     board = {
         "schema_version": SCHEMA_VERSION,
         "dataset_hash": dataset_hash,
@@ -171,7 +205,9 @@ def run_leaderboard(
             "roi_passed_to_detector": True,
             "strata": {k: [_json_number(e) for e in v] for k, v in asdict(strata).items()},
         },
-        "ranking": rank_methods(records),
+        "sample_ids": ids,
+        "ranking": ranking,
+        "pairs": paired_comparisons(records, ranking, seed=seed, n_resamples=n_resamples, confidence=confidence),
         "methods": records,
     }
     if out_dir is not None:
@@ -189,6 +225,47 @@ def rank_methods(records: Mapping[str, Mapping[str, Any]]) -> list[str]:
     ok = [name for name, rec in records.items() if rec["status"] == "ok"]
     failed = sorted(name for name, rec in records.items() if rec["status"] != "ok")
     return sorted(ok, key=key) + failed
+
+
+def paired_comparisons(
+    records: Mapping[str, Mapping[str, Any]],
+    ranking: Sequence[str],
+    *,
+    seed: int,
+    n_resamples: int = 2000,
+    confidence: float = 0.95,
+    metric: str = "f1",
+) -> list[dict[str, Any]]:
+    """Paired bootstrap comparisons of rank k with rank k+1 (every adjacent pair of the successful
+    methods) and of the pairs of :data:`EXTRA_PAIRS` that exist.
+
+    One set of resampled image indices (seed ``seed``) serves every pair and both methods of a pair.
+    Each entry: ``rank_a``, ``rank_b`` (1-based), ``a``, ``b`` (names), ``metric``, ``difference``
+    (mean over images of a − b, with ``low``/``high`` bounds and ``n`` images where both are
+    defined), ``differ`` (the interval excludes 0) and ``a_interval_above`` (a's own interval lies
+    wholly above b's: a's low bound > b's high bound).
+    """
+    ok = [name for name in ranking if records[name]["status"] == "ok"]
+    if len(ok) < 2:
+        return []
+    n = len(records[ok[0]]["per_image"][metric])
+    indices = bootstrap_indices(n, seed=seed, n_resamples=n_resamples)
+    wanted = [(k, k + 1) for k in range(1, len(ok))]
+    wanted += [pair for pair in EXTRA_PAIRS if pair[1] <= len(ok) and pair not in wanted]
+    out = []
+    for rank_a, rank_b in wanted:
+        a, b = ok[rank_a - 1], ok[rank_b - 1]
+        scores = [[math.nan if v is None else v for v in records[name]["per_image"][metric]] for name in (a, b)]
+        diff = paired_difference(*scores, indices, confidence=confidence)
+        own_a = Interval.from_dict(records[a]["metrics"][metric])
+        own_b = Interval.from_dict(records[b]["metrics"][metric])
+        out.append({
+            "rank_a": rank_a, "rank_b": rank_b, "a": a, "b": b, "metric": metric,
+            "difference": diff.to_dict(),
+            "differ": interval_excludes_zero(diff),
+            "a_interval_above": bool(own_a.low > own_b.high),
+        })
+    return out
 
 
 def check_against(committed: Mapping[str, Any], new: Mapping[str, Any]) -> list[Regression]:
@@ -231,10 +308,12 @@ def write_leaderboard(board: Mapping[str, Any], out_dir: Path) -> tuple[Path, Pa
 
 
 def load_leaderboard(path: Path) -> dict[str, Any]:
-    """Read a leaderboard JSON written by :func:`write_leaderboard`."""
+    """Read a leaderboard JSON written by :func:`write_leaderboard` (this or an older readable schema:
+    a version-1 file has no ``pairs``, ``sample_ids`` or per-image scores)."""
     board = json.loads(Path(path).read_text(encoding="utf-8"))
-    if board.get("schema_version") != SCHEMA_VERSION:
-        raise ValueError(f"{path}: schema_version must be {SCHEMA_VERSION}, got {board.get('schema_version')!r}")
+    if board.get("schema_version") not in READABLE_SCHEMA_VERSIONS:
+        raise ValueError(f"{path}: schema_version must be one of {list(READABLE_SCHEMA_VERSIONS)}, "
+                         f"got {board.get('schema_version')!r}")
     return board
 
 
@@ -271,6 +350,7 @@ def render_markdown(board: Mapping[str, Any]) -> str:
             continue
         cells = [_format_interval(rec["metrics"].get(metric)) for metric, _ in _COLUMNS]
         lines.append(f"| {rank} | {name} | " + " | ".join(cells) + f" | {rec['ms_per_frame']['mean']:.1f} |")
+    lines += _pairs_markdown(board, level)
     failed = [name for name in board["ranking"] if methods[name]["status"] != "ok"]
     if failed:
         lines += ["", "## Failed", ""]
@@ -279,7 +359,8 @@ def render_markdown(board: Mapping[str, Any]) -> str:
     lines += [f"- **{name}**: `{json.dumps(methods[name].get('params') or {}, sort_keys=True)}`" for name in board["ranking"]]
     strata_names = sorted({s for name in board["ranking"] for s in methods[name].get("strata", {})})
     for stratum in strata_names:
-        labels = sorted({lab for name in board["ranking"] for lab in methods[name].get("strata", {}).get(stratum, {})})
+        labels = sorted({lab for name in board["ranking"] for lab in methods[name].get("strata", {}).get(stratum, {})},
+                        key=label_sort_key)
         metric = "vein_recall" if stratum.startswith("vein_") else "f1"
         lines += ["", f"## {metric} by {stratum}", "", "| Method | " + " | ".join(labels) + " |",
                   "|" + "---|" * (len(labels) + 1)]
@@ -289,6 +370,24 @@ def render_markdown(board: Mapping[str, Any]) -> str:
                 cells = [_format_interval(groups.get(lab, {}).get(metric)) for lab in labels]
                 lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _pairs_markdown(board: Mapping[str, Any], level: int) -> list[str]:
+    """The "Does rank k beat rank k+1?" table of ``board["pairs"]`` (nothing for a board without pairs)."""
+    pairs = board.get("pairs") or []
+    if not pairs:
+        return []
+    lines = ["", "## Does rank k beat rank k+1?", "",
+             f"Mean per-image difference of F1 (a − b) with a {level} % paired bootstrap interval (the same "
+             "resampled images for both methods); *differ* when the interval excludes 0. "
+             "*Intervals apart*: a's own F1 interval lies wholly above b's.", "",
+             "| Ranks | a | b | ΔF1 [CI] | Differ? | Intervals apart? |", "|---|---|---|---|---|---|"]
+    for pair in pairs:
+        yes_no = {True: "yes", False: "no"}
+        lines.append(f"| {pair['rank_a']} vs {pair['rank_b']} | {pair['a']} | {pair['b']} | "
+                     f"{_format_interval(pair['difference'])} | {yes_no[pair['differ']]} | "
+                     f"{yes_no[pair['a_interval_above']]} |")
+    return lines
 
 
 def _evaluate(
@@ -328,6 +427,7 @@ def _evaluate(
         "params": params,
         "metrics": {key: interval.to_dict() for key, interval in metrics.items()},
         "ms_per_frame": _timing(times_ms),
+        "per_image": {key: [_json_float(r.get(key, math.nan)) for r in image_records] for key in PER_IMAGE_METRICS},
         "strata": _strata(samples, image_records, vein_records, strata, summary_args),
     }
 
@@ -408,8 +508,9 @@ def _strata(
     strata: Strata,
     summary_args: Mapping[str, Any],
 ) -> dict[str, dict[str, dict[str, Any]]]:
-    """Scores summarised per stratum: per image by Fitzpatrick type, BMI class and band; per vein
-    (recall) by depth and diameter. Samples or veins without the covariate are left out."""
+    """Scores summarised per stratum: per image by Fitzpatrick type, BMI class, band and vein depth
+    (``image_vein_depth_mm``: the mean top depth of the frame's veins weighted by their pixels in the
+    ROI); per vein (recall) by depth and diameter. Samples or veins without the covariate are left out."""
     groups: dict[str, dict[str, list[Mapping[str, float]]]] = defaultdict(lambda: defaultdict(list))
     for sample, record in zip(samples, image_records):
         meta = sample.meta
@@ -419,6 +520,9 @@ def _strata(
             groups["bmi"][bin_label(float(meta["bmi"]), strata.bmi_edges, "bmi")].append(record)
         if "band_nm" in meta:
             groups["band_nm"][str(meta["band_nm"])].append(record)
+        depth = _image_vein_depth_mm(sample)
+        if depth is not None:
+            groups["image_vein_depth_mm"][bin_label(depth, strata.vein_depth_edges_mm, "depth_mm")].append(record)
     for vein, recall in vein_records:
         for key, edges in (("depth_mm", strata.vein_depth_edges_mm), ("diameter_mm", strata.vein_diameter_edges_mm)):
             if key in vein:
@@ -426,10 +530,24 @@ def _strata(
     return {
         stratum: {
             label: {k: iv.to_dict() for k, iv in summarise(records, **summary_args).items()}
-            for label, records in sorted(by_label.items())
+            for label, records in sorted(by_label.items(), key=lambda item: label_sort_key(item[0]))
         }
         for stratum, by_label in sorted(groups.items())
     }
+
+
+def _image_vein_depth_mm(sample: Sample) -> float | None:
+    """Mean top depth of the sample's veins weighted by their pixel counts inside the ROI (None when
+    the sample has no vein ids, no vein pixel in the ROI or a vein without a depth)."""
+    if sample.vein_id_mask is None:
+        return None
+    ids, counts = np.unique(np.asarray(sample.vein_id_mask)[sample.roi], return_counts=True)
+    keep = ids > 0
+    ids, counts = ids[keep], counts[keep]
+    if ids.size == 0 or any("depth_mm" not in sample.veins[int(k)] for k in ids):
+        return None
+    depths = np.array([float(sample.veins[int(k)]["depth_mm"]) for k in ids])
+    return float(np.average(depths, weights=counts))
 
 
 def _metric_regression(name: str, metric: str, old: Mapping[str, Any], new: Mapping[str, Any] | None) -> list[Regression]:
@@ -465,6 +583,10 @@ def _format_interval(data: Mapping[str, Any] | None) -> str:
     if data.get("low") is None:
         return f"{data['value']:.3f}"
     return f"{data['value']:.3f} [{data['low']:.3f}, {data['high']:.3f}]"
+
+
+def _json_float(value: float) -> float | None:
+    return None if math.isnan(value) else float(value)
 
 
 def _json_number(value: float) -> float | str:

@@ -1,5 +1,6 @@
 """Summaries of per-image (or per-vein) scores: the mean with a seeded bootstrap confidence interval,
-and the bin labels used to stratify scores by a continuous covariate (depth, diameter, BMI)."""
+the paired bootstrap interval of the mean difference of two methods scored on the same images, and
+the bin labels used to stratify scores by a continuous covariate (depth, diameter, BMI)."""
 from __future__ import annotations
 
 import math
@@ -109,6 +110,59 @@ def summarise(
     }
 
 
+def bootstrap_indices(n: int, *, seed: int, n_resamples: int = 2000) -> np.ndarray:
+    """Resampled image indices, shape ``(n_resamples, n)``, drawn with replacement from
+    ``numpy.random.default_rng(seed)``: one draw shared by every paired comparison of a leaderboard."""
+    if n < 1:
+        raise ValueError(f"n must be >= 1 image, got {n}")
+    if n_resamples < 100:
+        raise ValueError(f"n_resamples must be >= 100, got {n_resamples}")
+    return np.random.default_rng(seed).integers(0, n, size=(n_resamples, n))
+
+
+def paired_difference(
+    a: Sequence[float],
+    b: Sequence[float],
+    indices: np.ndarray,
+    *,
+    confidence: float = 0.95,
+) -> Interval:
+    """Mean of ``a - b`` over the images where both are defined, with a paired percentile-bootstrap interval.
+
+    ``a`` and ``b`` are the per-image scores of two methods on the same images (same order);
+    ``indices`` (from :func:`bootstrap_indices`) are resampled image indices, the same rows for both
+    methods, so the interval reflects the spread of the difference, not of each score. An image where
+    either score is NaN is left out of every resample; ``n`` counts the images where both are defined.
+    """
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
+    x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if x.ndim != 1 or x.shape != y.shape:
+        raise ValueError(f"a and b must be one-dimensional and of the same length, got shapes {x.shape} and {y.shape}")
+    draws = np.asarray(indices)
+    if draws.ndim != 2 or draws.shape[1] != x.size or (draws.size and (draws.min() < 0 or draws.max() >= x.size)):
+        raise ValueError(f"indices must be an (n_resamples, {x.size}) array of image indices, got shape {draws.shape}")
+    diff = x - y
+    defined = ~np.isnan(diff)
+    n = int(defined.sum())
+    if n == 0:
+        return Interval(math.nan, math.nan, math.nan, 0)
+    mean = float(diff[defined].mean())
+    if n == 1:
+        return Interval(mean, math.nan, math.nan, 1)
+    counts = defined[draws].sum(axis=1)
+    sums = np.where(defined, diff, 0.0)[draws].sum(axis=1)
+    means = sums[counts > 0] / counts[counts > 0]
+    tail = 50.0 * (1.0 - confidence)
+    low, high = np.percentile(means, [tail, 100.0 - tail])
+    return Interval(mean, float(low), float(high), n)
+
+
+def interval_excludes_zero(interval: Interval) -> bool:
+    """True when the interval is defined and lies wholly above or below 0."""
+    return bool(interval.low > 0.0 or interval.high < 0.0)
+
+
 def bin_label(value: float, edges: Sequence[float], field: str) -> str:
     """Label ``"[lo, hi)"`` of the half-open bin of ``edges`` (increasing) that holds ``value``.
 
@@ -122,6 +176,23 @@ def bin_label(value: float, edges: Sequence[float], field: str) -> str:
         raise ValueError(f"{field} must be in [{bounds[0]:g}, {bounds[-1]:g}), got {value}")
     index = int(np.searchsorted(bounds, value, side="right")) - 1
     return f"[{bounds[index]:g}, {bounds[index + 1]:g})"
+
+
+_ROMAN = {"I": 1, "II": 2, "III": 3, "IV": 4, "V": 5, "VI": 6}
+
+
+def label_sort_key(label: str) -> tuple[int, float, str]:
+    """Order of stratum labels: bins ``"[lo, hi)"`` by ``lo``, numbers and Fitzpatrick numerals
+    (I..VI) by value, anything else after them by name."""
+    text = str(label)
+    if text.startswith("[") and "," in text:
+        text = text[1:].split(",")[0]
+    if text in _ROMAN:
+        return (0, float(_ROMAN[text]), str(label))
+    try:
+        return (0, float(text), str(label))
+    except ValueError:
+        return (1, 0.0, str(label))
 
 
 def _json_float(value: float) -> float | None:

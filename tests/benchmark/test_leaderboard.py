@@ -9,12 +9,16 @@ import pytest
 
 from benchmark.leaderboard import (
     Sample,
+    as_sample,
     check_against,
     load_leaderboard,
+    paired_comparisons,
     rank_methods,
+    render_markdown,
     run_leaderboard,
     select_methods,
 )
+from benchmark.stats import bootstrap_ci
 
 SIZE = 32
 THRESHOLD = 0.55
@@ -113,12 +117,18 @@ def test_scores_match_hand_computed_values(board):
 
 def test_strata_per_image_and_per_vein(board):
     strata = board["methods"]["halved"]["strata"]
-    assert set(strata) == {"fitzpatrick", "bmi", "band_nm", "vein_depth_mm", "vein_diameter_mm"}
+    assert set(strata) == {"fitzpatrick", "bmi", "band_nm", "image_vein_depth_mm", "vein_depth_mm", "vein_diameter_mm"}
     assert strata["bmi"]["[18.5, 25)"]["f1"]["n"] == 4
     # the vein-free image (s7, BMI 31) has F1 1; s4..s6 have 2/3
     assert strata["bmi"]["[30, inf)"]["f1"]["value"] == pytest.approx((3 * 2 / 3 + 1) / 4, abs=1e-12)
-    assert set(strata["vein_depth_mm"]) == {"[1, 2)", "[3, 5)"}
-    assert strata["vein_depth_mm"]["[3, 5)"]["vein_recall"]["n"] == 3  # vein 2 is in s1, s3, s5
+    assert set(strata["vein_depth_mm"]) == {"[1, 2)", "[3, 4)"}
+    assert strata["vein_depth_mm"]["[3, 4)"]["vein_recall"]["n"] == 3  # vein 2 is in s1, s3, s5
+    # per image: s1, s3, s5 hold both veins with equal pixel counts (mean depth 2.5 mm), s0, s2, s4, s6
+    # vein 1 only (1.5 mm); the vein-free s7 has no depth
+    by_depth = strata["image_vein_depth_mm"]
+    assert list(by_depth) == ["[1, 2)", "[2, 3)"]
+    assert (by_depth["[1, 2)"]["f1"]["n"], by_depth["[2, 3)"]["f1"]["n"]) == (4, 3)
+    assert by_depth["[2, 3)"]["f1"]["value"] == pytest.approx(2 / 3, abs=1e-12)
     assert strata["vein_diameter_mm"]["[4, inf)"]["vein_recall"]["value"] == pytest.approx(0.5, abs=1e-12)
 
 
@@ -218,3 +228,89 @@ def test_bad_samples_and_budget_are_refused(samples):
         Sample(id="x", image=np.zeros((4, 4)), truth_mask=ids > 0, roi=ids > 0, vein_id_mask=ids)
     with pytest.raises(ValueError, match="timeout_s_per_frame"):
         run_leaderboard({"thresh": threshold}, samples, "h", 0.0, seed=0)
+
+
+def test_per_image_scores_and_the_paired_comparison_of_the_ranking(board):
+    assert board["schema_version"] == 2 and board["sample_ids"] == [f"s{i}" for i in range(8)]
+    thresh, halved = board["methods"]["thresh"]["per_image"], board["methods"]["halved"]["per_image"]
+    assert set(thresh) == {"f1", "mcc"} and thresh["f1"] == pytest.approx([1.0] * 8, abs=1e-12)
+    # halved: 2/3 on the seven vein images, 1 on the vein-free s7
+    assert halved["f1"] == pytest.approx([2 / 3] * 7 + [1.0], abs=1e-12)
+    assert "per_image" not in board["methods"]["raises"]
+    [pair] = board["pairs"]  # two successful methods: one adjacent pair, no rank 5
+    assert (pair["rank_a"], pair["rank_b"], pair["a"], pair["b"], pair["metric"]) == (1, 2, "thresh", "halved", "f1")
+    assert pair["difference"]["value"] == pytest.approx(7 / 3 / 8, abs=1e-12) and pair["difference"]["n"] == 8
+    assert pair["differ"] and pair["difference"]["low"] > 0.0
+
+
+def _records(per_image: dict[str, list[float]]) -> dict:
+    return {name: {"status": "ok", "per_image": {"f1": list(values)},
+                   "metrics": {"f1": bootstrap_ci(values, seed=0).to_dict()}}
+            for name, values in per_image.items()}
+
+
+def test_pairs_offset_differs_shuffle_does_not_and_top_meets_fifth():
+    rng = np.random.default_rng(8)
+    base = rng.uniform(0.2, 0.9, 40)
+    scores = {
+        "best": base + 0.3,            # far above everything: own intervals apart from the 5th
+        "offset": base + 0.005,        # a constant 0.005 above "base" on every image
+        "base": base,
+        "shuffled": rng.permutation(base),  # same values, other images: same distribution
+        "fifth": base - 0.2,
+    }
+    ranking = list(scores)
+    pairs = paired_comparisons(_records(scores), ranking, seed=0, n_resamples=500)
+    got = {(p["a"], p["b"]): p for p in pairs}
+    assert [(p["rank_a"], p["rank_b"]) for p in pairs] == [(1, 2), (2, 3), (3, 4), (4, 5), (1, 5)]
+    offset = got[("offset", "base")]
+    assert offset["differ"] and offset["difference"]["value"] == pytest.approx(0.005, abs=1e-12)
+    assert not offset["a_interval_above"]  # the unpaired intervals cannot tell them apart
+    shuffle = got[("base", "shuffled")]
+    assert not shuffle["differ"] and shuffle["difference"]["value"] == pytest.approx(0.0, abs=1e-12)
+    top = got[("best", "fifth")]
+    assert top["differ"] and top["a_interval_above"]
+    assert len(paired_comparisons(_records(dict(list(scores.items())[:4])), ranking[:4], seed=0, n_resamples=500)) == 3
+
+
+def test_markdown_answers_does_rank_k_beat_rank_k_plus_1(board):
+    markdown = render_markdown(board)
+    assert "## Does rank k beat rank k+1?" in markdown
+    assert "| 1 vs 2 | thresh | halved | 0.292 [" in markdown and "| yes |" in markdown
+
+
+def test_schema_1_files_still_load_and_check_and_others_are_refused(board, tmp_path):
+    old = {key: value for key, value in json.loads(json.dumps(board)).items() if key not in ("pairs", "sample_ids")}
+    old["schema_version"] = 1
+    for rec in old["methods"].values():
+        rec.pop("per_image", None)
+    (tmp_path / "v1.json").write_text(json.dumps(old))
+    loaded = load_leaderboard(tmp_path / "v1.json")
+    assert check_against(loaded, board) == []
+    assert "Does rank k beat" not in render_markdown(loaded) and "| 1 | thresh |" in render_markdown(loaded)
+    (tmp_path / "v9.json").write_text(json.dumps({**old, "schema_version": 9}))
+    with pytest.raises(ValueError, match=r"schema_version must be one of \[1, 2\], got 9"):
+        load_leaderboard(tmp_path / "v9.json")
+
+
+def test_frames_with_the_sample_fields_are_accepted(samples):
+    @dataclass(frozen=True)
+    class Frame:  # the plain data a dataset hands over (render.dataset.leaderboard.Frame)
+        id: str
+        image: np.ndarray
+        truth_mask: np.ndarray
+        roi: np.ndarray
+        truth_centreline: np.ndarray | None = None
+        vein_id_mask: np.ndarray | None = None
+        veins: dict = field(default_factory=dict)
+        meta: dict = field(default_factory=dict)
+
+    frames = [Frame(**{k: getattr(s, k) for k in Frame.__dataclass_fields__}) for s in samples]
+    assert isinstance(as_sample(frames[0]), Sample) and as_sample(samples[0]) is samples[0]
+    from_frames = run_leaderboard({"thresh": threshold}, frames, "h", BUDGET_S, seed=0, n_resamples=200)
+    from_samples = run_leaderboard({"thresh": threshold}, samples, "h", BUDGET_S, seed=0, n_resamples=200)
+    assert from_frames["methods"]["thresh"]["metrics"] == from_samples["methods"]["thresh"]["metrics"]
+    with pytest.raises(TypeError, match="lacks the Sample fields"):
+        as_sample(object())
+    with pytest.raises(ValueError, match="image values must be in"):
+        as_sample(Frame("x", np.full((4, 4), 2.0), np.zeros((4, 4), bool), np.ones((4, 4), bool)))

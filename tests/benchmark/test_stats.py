@@ -1,10 +1,21 @@
-"""Bootstrap intervals: coverage of a known mean, width, determinism, undefined values; bin labels."""
+"""Bootstrap intervals: coverage of a known mean, width, determinism, undefined values; the paired
+interval of a difference (known answers, t-interval, coverage); bin labels and their order."""
 import math
 
 import numpy as np
 import pytest
+from scipy import stats
 
-from benchmark.stats import Interval, bin_label, bootstrap_ci, summarise
+from benchmark.stats import (
+    Interval,
+    bin_label,
+    bootstrap_ci,
+    bootstrap_indices,
+    interval_excludes_zero,
+    label_sort_key,
+    paired_difference,
+    summarise,
+)
 
 
 def test_ci_covers_true_mean_in_about_95_percent_of_seeded_trials():
@@ -74,3 +85,75 @@ def test_bin_label_half_open_bins():
     assert bin_label(42.0, edges, "bmi") == "[30, inf)"
     with pytest.raises(ValueError, match="bmi must be in"):
         bin_label(-1.0, edges, "bmi")
+
+
+def test_constant_offset_on_every_image_differs():
+    base = np.random.default_rng(5).uniform(0.3, 0.9, 50)
+    indices = bootstrap_indices(base.size, seed=0)
+    diff = paired_difference(base + 0.01, base, indices)
+    # every resample's mean difference is exactly the offset (to rounding): a degenerate interval
+    assert diff.value == pytest.approx(0.01, abs=1e-12)
+    assert diff.low == pytest.approx(0.01, abs=1e-12) and diff.high == pytest.approx(0.01, abs=1e-12)
+    assert interval_excludes_zero(diff) and diff.n == 50
+    # while the unpaired intervals of the two methods overlap almost entirely
+    assert bootstrap_ci(base + 0.01, seed=0).low < bootstrap_ci(base, seed=0).high
+
+
+def test_shuffled_copy_of_the_same_scores_does_not_differ():
+    base = np.random.default_rng(6).uniform(0.3, 0.9, 60)
+    shuffled = np.random.default_rng(7).permutation(base)
+    diff = paired_difference(base, shuffled, bootstrap_indices(base.size, seed=1))
+    assert diff.value == pytest.approx(0.0, abs=1e-12)
+    assert diff.low < 0.0 < diff.high and not interval_excludes_zero(diff)
+
+
+def test_paired_interval_matches_the_t_interval_of_the_differences():
+    # Correlated normal scores (shared per-image difficulty z): the paired interval follows the spread
+    # of a - b (sd 0.02 * sqrt 2), not of a or b (sd ~0.1). Percentile-bootstrap half-width vs the
+    # t-interval: ~3 % apart at n = 400 (bootstrap 2000 resamples: ~2 % MC error on the width).
+    rng = np.random.default_rng(11)
+    z = rng.normal(0.6, 0.1, 400)
+    a, b = z + rng.normal(0.0, 0.02, 400), z - 0.004 + rng.normal(0.0, 0.02, 400)
+    diff = paired_difference(a, b, bootstrap_indices(400, seed=3))
+    d = a - b
+    t_half = stats.t.ppf(0.975, d.size - 1) * d.std(ddof=1) / math.sqrt(d.size)
+    assert diff.value == pytest.approx(d.mean(), abs=1e-15)
+    assert diff.half_width == pytest.approx(t_half, rel=0.12)
+    assert (diff.low + diff.high) / 2 == pytest.approx(d.mean(), abs=0.25 * t_half)
+
+
+def test_paired_interval_covers_the_true_difference_in_about_95_percent_of_trials():
+    # n = 40 pairs per trial, true mean difference 0.01; binomial s.d. of the rate over 200 trials ~0.015
+    rng = np.random.default_rng(99)
+    hits = 0
+    for trial in range(200):
+        z = rng.normal(0.6, 0.1, 40)
+        a, b = z + 0.01 + rng.normal(0.0, 0.03, 40), z + rng.normal(0.0, 0.03, 40)
+        diff = paired_difference(a, b, bootstrap_indices(40, seed=trial, n_resamples=1000))
+        hits += diff.low <= 0.01 <= diff.high
+    assert 0.88 <= hits / 200 <= 0.99
+
+
+def test_paired_difference_drops_images_undefined_for_either_method():
+    a = [0.5, math.nan, 0.7, 0.9]
+    b = [0.4, 0.6, math.nan, 0.7]
+    diff = paired_difference(a, b, bootstrap_indices(4, seed=0))
+    assert diff.n == 2 and diff.value == pytest.approx(0.15, abs=1e-12)
+    assert 0.1 - 1e-12 <= diff.low <= diff.high <= 0.2 + 1e-12
+    one = paired_difference([0.5, math.nan], [0.4, 0.3], bootstrap_indices(2, seed=0))
+    assert one.n == 1 and math.isnan(one.low) and not interval_excludes_zero(one)
+
+
+def test_paired_difference_refuses_mismatched_inputs():
+    with pytest.raises(ValueError, match="same length"):
+        paired_difference([0.1, 0.2], [0.1], bootstrap_indices(2, seed=0))
+    with pytest.raises(ValueError, match="indices must be an"):
+        paired_difference([0.1, 0.2], [0.1, 0.3], bootstrap_indices(3, seed=0))
+    with pytest.raises(ValueError, match="n_resamples"):
+        bootstrap_indices(5, seed=0, n_resamples=10)
+
+
+def test_labels_sort_by_value():
+    assert sorted(["[10, inf)", "[2, 3)", "[0, 1)"], key=label_sort_key) == ["[0, 1)", "[2, 3)", "[10, inf)"]
+    assert sorted(["VI", "II", "IV", "I"], key=label_sort_key) == ["I", "II", "IV", "VI"]
+    assert sorted(["1050.0", "940.0", "other"], key=label_sort_key) == ["940.0", "1050.0", "other"]
