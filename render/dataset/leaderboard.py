@@ -1,14 +1,37 @@
-"""Adapter from a dataset to `benchmark.leaderboard.Sample`s.
+"""A dataset's frames as plain scoring data (image, truth, ROI, per-vein covariates, meta).
 
-`benchmark` sits above `render` in the import order, so it is imported inside the function only.
+`benchmark` sits above `render` in the import order: this module imports nothing from it;
+`benchmark.leaderboard` turns each :class:`Frame` into its `Sample` (`benchmark.leaderboard.as_sample`).
 """
 from __future__ import annotations
 
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-__all__ = ["to_samples", "default_camera"]
+__all__ = ["Frame", "to_frames", "default_camera"]
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One camera view of one dataset sample, ready to score (the fields of `benchmark.leaderboard.Sample`).
+
+    ``image``: frame / (2**bit_depth - 1) in [0, 1]; ``truth_mask``/``roi``: bool HxW;
+    ``truth_centreline``: union of the vein centrelines or None; ``vein_id_mask``: int HxW, 0 = no vein;
+    ``veins``: per vein id ``{"depth_mm", "diameter_mm"}``; ``meta``: fitzpatrick, bmi, band_nm,
+    sample, camera, seed.
+    """
+
+    id: str
+    image: np.ndarray
+    truth_mask: np.ndarray
+    roi: np.ndarray
+    truth_centreline: np.ndarray | None = None
+    vein_id_mask: np.ndarray | None = None
+    veins: Mapping[int, Mapping[str, float]] = field(default_factory=dict)
+    meta: Mapping[str, Any] = field(default_factory=dict)
 
 
 def default_camera(sample) -> str:
@@ -39,13 +62,11 @@ def _veins(sample, view) -> dict[int, dict[str, float]]:
     return out
 
 
-def to_samples(dataset, camera: str | None = None) -> list[Any]:
-    """One `Sample` per dataset sample: image = frame / (2**bit_depth - 1), truth_mask = vein_id > 0,
+def to_frames(dataset, camera: str | None = None) -> list[Frame]:
+    """One :class:`Frame` per dataset sample: image = frame / (2**bit_depth - 1), truth_mask = vein_id > 0,
     roi, the union of the vein centrelines, vein ids with per-vein depth/diameter, and meta
     (fitzpatrick, bmi, band_nm = LED peak, sample, camera, seed). `camera` defaults to the first
     non-TOF camera of each sample."""
-    from benchmark.leaderboard import Sample
-
     samples = []
     for sample in dataset:
         name = camera or default_camera(sample)
@@ -55,7 +76,7 @@ def to_samples(dataset, camera: str | None = None) -> list[Any]:
         ids = view.vein_id.astype(np.int64)
         lines = list(view.centrelines.values())
         demographics = sample.info["scene"]["demographics"]
-        samples.append(Sample(
+        samples.append(Frame(
             id=f"{sample.id}/{name}", image=view.image, truth_mask=ids > 0, roi=view.roi,
             truth_centreline=np.logical_or.reduce(lines) if lines else None, vein_id_mask=ids,
             veins=_veins(sample, view),

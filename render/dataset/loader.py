@@ -172,10 +172,11 @@ class Dataset:
         return self._samples[key]
 
     def to_leaderboard_samples(self, camera: str | None = None) -> list:
-        """`benchmark.leaderboard.Sample`s of one camera per sample (see `leaderboard.to_samples`)."""
-        from .leaderboard import to_samples
+        """The frames of one camera per sample as plain scoring data (`leaderboard.Frame`, see
+        `leaderboard.to_frames`); `benchmark.leaderboard.run_leaderboard` takes them as they are."""
+        from .leaderboard import to_frames
 
-        return to_samples(self, camera)
+        return to_frames(self, camera)
 
 
 def open_dataset(path: str | os.PathLike) -> Dataset:
