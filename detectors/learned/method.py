@@ -2,17 +2,18 @@
 
 The weights file used is recorded in the results without naming this machine: a file in the cache's
 `detectors/` folder as its path relative to that folder (e.g. `learned_pixel.npz`, which `weights=`
-accepts back), any other file as `sha256:<hex digest of its bytes>`.
+accepts back), any other file as `sha256:<hex digest of its bytes>`; `weights_sha256` always records
+the file's content hash, and a recorded hash given back must match the file.
 """
 from __future__ import annotations
 
-import hashlib
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
-from pydantic import Field, field_serializer, field_validator
+from pydantic import Field, field_serializer, field_validator, model_validator
 
+from detectors.learned.cache import weights_sha256 as content_sha256
 from detectors.learned.model import PixelModel, default_weights_path, load, missing_weights_message
 from detectors.registry import Method, Params
 from detectors.veinmap import VeinMap
@@ -34,18 +35,13 @@ def resolve_weights(value: str) -> Path:
     return path
 
 
-@lru_cache(maxsize=8)
-def _sha256(path: str, mtime_ns: int) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
 def recorded_weights(path: Path) -> str:
     """How results name the weights file `path`: relative to the cache folder, else its sha256."""
     resolved = Path(path).resolve()
     try:
         return resolved.relative_to(cache_folder().resolve()).as_posix()
     except ValueError:
-        return "sha256:" + _sha256(str(resolved), resolved.stat().st_mtime_ns)
+        return "sha256:" + content_sha256(resolved)
 
 
 class LearnedPixelParams(Params):
@@ -55,6 +51,10 @@ class LearnedPixelParams(Params):
         "",
         validate_default=True,
         description="path of the .npz weights ('' = the cache's default file; a relative path may be inside the cache folder)",
+    )
+    weights_sha256: str = Field(
+        "",
+        description="sha256 (hex) of the weights file's bytes; recorded by every run, checked when given",
     )
     threshold: float = Field(0.5, gt=0.0, lt=1.0, description="vein when P(vein) exceeds this")
 
@@ -66,9 +66,20 @@ class LearnedPixelParams(Params):
             raise ValueError(missing_weights_message(path))
         return str(path)
 
+    @model_validator(mode="after")
+    def _hash_matches(self) -> "LearnedPixelParams":
+        if self.weights_sha256 and self.weights_sha256 != content_sha256(Path(self.weights)):
+            raise ValueError(f"weights_sha256: {self.weights} has sha256 {content_sha256(Path(self.weights))}, "
+                             f"not the given {self.weights_sha256}")
+        return self
+
     @field_serializer("weights")
     def _recorded(self, value: str) -> str:
         return recorded_weights(Path(value))
+
+    @field_serializer("weights_sha256")
+    def _content(self, value: str) -> str:
+        return content_sha256(Path(self.weights))
 
 
 @lru_cache(maxsize=4)

@@ -6,7 +6,8 @@ SOURCE (pluggable) is either
 - `FILE.py:FUNCTION` or `package.module:FUNCTION`: a callable returning (image, vein_mask) pairs, e.g.
   `tests/detectors/phantom.py:training_pairs` (the phantom, until rendered data exists), or
 - a folder of `NAME_image.png` + `NAME_mask.png` pairs (8/16-bit PNG or .npy; mask non-zero = vein).
-Pixels are sampled class-balanced from every image; features are standardised; a small MLP
+Pixels are sampled class-balanced from every image (inside its ROI when the pairs carry one, as
+(image, mask, roi) triples); features are standardised; a small MLP
 (scikit-learn, ReLU, Adam, early stopping) is fitted; the weights are written atomically as .npz.
 """
 from __future__ import annotations
@@ -16,7 +17,7 @@ import importlib
 import importlib.util
 import sys
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +27,8 @@ from detectors.learned.features import FeatureConfig, pixel_features
 from detectors.learned.model import PixelModel, default_weights_path
 
 Pair = tuple[np.ndarray, np.ndarray]
+#: A training pair, optionally with the region of interest the pixels are drawn from: (image, mask[, roi]).
+Example = tuple[np.ndarray, ...]
 
 
 def _callable_source(spec: str) -> Iterable[Pair]:
@@ -73,38 +76,61 @@ def load_pairs(source: str) -> list[Pair]:
 
 
 def sample_pixels(
-    pairs: Sequence[Pair], config: FeatureConfig, samples_per_class: int, rng: np.random.Generator
-) -> tuple[np.ndarray, np.ndarray]:
-    """Class-balanced feature samples: up to `samples_per_class` vein and background pixels per image."""
-    xs, ys = [], []
-    for image, mask in pairs:
+    pairs: Iterable[Example],
+    config: FeatureConfig,
+    samples_per_class: int,
+    rng: np.random.Generator,
+    on_image: Callable[[], None] | None = None,
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Class-balanced feature samples: up to `samples_per_class` vein and background pixels per image
+    (inside the ROI of an (image, mask, roi) triple); returns features, labels and the image count.
+    `on_image` is called after each image (progress)."""
+    xs, ys, count = [], [], 0
+    for i, example in enumerate(pairs):
+        if len(example) not in (2, 3):
+            raise ValueError(f"source: example {i} must be (image, mask) or (image, mask, roi), got {len(example)} items")
+        image, mask = example[0], example[1]
+        roi = np.ones(np.shape(mask), bool) if len(example) == 2 else np.asarray(example[2], dtype=bool)
+        if np.ndim(image) != 2 or np.shape(image) != np.shape(mask) or roi.shape != np.shape(mask):
+            raise ValueError(f"source: example {i} has image, mask and roi shapes {np.shape(image)}, "
+                             f"{np.shape(mask)} and {roi.shape}; they must be one (H, W)")
         feats = pixel_features(np.asarray(image, dtype=np.float32), config)
         feats = feats.reshape(-1, feats.shape[-1])
         labels = np.asarray(mask, dtype=bool).ravel()
+        inside = roi.ravel()
         for value in (True, False):
-            where = np.flatnonzero(labels == value)
+            where = np.flatnonzero((labels == value) & inside)
             take = rng.choice(where, size=min(samples_per_class, where.size), replace=False)
             xs.append(feats[take])
             ys.append(np.full(take.size, value))
-    return np.concatenate(xs), np.concatenate(ys)
+        count += 1
+        if on_image is not None:
+            on_image()
+    if count == 0:
+        raise ValueError("source: gave no training examples")
+    return np.concatenate(xs), np.concatenate(ys), count
 
 
 def train(
-    pairs: Sequence[Pair],
+    pairs: Iterable[Example],
     config: FeatureConfig = FeatureConfig(),
     hidden: tuple[int, ...] = (32, 16),
     samples_per_class: int = 20000,
     max_iter: int = 200,
     seed: int = 0,
     source: str = "",
+    on_image: Callable[[], None] | None = None,
+    extra_metadata: dict | None = None,
 ) -> PixelModel:
-    """Fit the MLP on sampled pixels of `pairs`; every random choice follows `seed`."""
+    """Fit the MLP on sampled pixels of `pairs` ((image, mask) or (image, mask, roi), iterated once);
+    every random choice follows `seed`. `on_image` is called after each image's features (progress);
+    `extra_metadata` is stored with the weights."""
     import sklearn  # imported here: the CLI builds this module's parser on every `veinbench` call
     from sklearn.neural_network import MLPClassifier
     from sklearn.preprocessing import StandardScaler
 
     rng = np.random.default_rng(seed)
-    x, y = sample_pixels(pairs, config, samples_per_class, rng)
+    x, y, n_images = sample_pixels(pairs, config, samples_per_class, rng, on_image)
     if y.all() or not y.any():
         raise ValueError("source: the training masks must hold both vein and non-vein pixels")
     scaler = StandardScaler().fit(x)
@@ -126,8 +152,9 @@ def train(
         feature_scale=scale.astype(np.float32),
         features=config,
         metadata={
+            **(extra_metadata or {}),
             "source": source,
-            "images": len(pairs),
+            "images": n_images,
             "samples": int(y.size),
             "hidden": list(hidden),
             "epochs": int(mlp.n_iter_),
