@@ -10,7 +10,7 @@ import pytest
 
 import scenes
 from render.backend import mi
-from render.image import CameraRenderer, corner_grid
+from render.image import LANES_PER_PASS, CameraRenderer, corner_grid, pass_count
 from render.probe_scenes import strip_scene
 
 SR4000_DISTORTION = {"k1": -0.8259, "k2": 0.6561, "p1": 2.70e-6, "p2": -3.26e-5}
@@ -233,3 +233,17 @@ def test_a_progress_bar_only_when_asked_for():
     bar = _progress(True, 4, "band")
     assert bar is not None
     bar.stop()
+
+
+def test_the_pass_count_is_the_fewest_equal_passes_within_the_lane_budget():
+    """`pass_count` is the smallest divisor of spp that is at least 2 and keeps a pass within
+    LANES_PER_PASS lanes, found here by trying every count: guards `passes += 1` against
+    `passes += 2` (72 spp over 200 000 pixels needs 7 passes at least: 8, not 9)."""
+    def fewest(spp, pixels):
+        return min(d for d in range(2, spp + 1) if spp % d == 0 and spp // d * pixels <= LANES_PER_PASS)
+
+    assert pass_count(72, 200_000) == fewest(72, 200_000) == 8
+    for spp in (2, 3, 4, 6, 12, 15, 16, 30, 64, 72, 100):
+        for pixels in (1, 640 * 512, 752 * 480, 1_000_000, 2_000_000):
+            if math.ceil(spp * pixels / LANES_PER_PASS) <= spp:  # a pass can hold one sample per pixel
+                assert pass_count(spp, pixels) == fewest(spp, pixels), (spp, pixels)

@@ -7,7 +7,9 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import quad
 
+import scenes
 from render.backend import mi
 from render.lights import LightSampler, PointLights, cos_exponent, polarizer_axis
 
@@ -74,3 +76,24 @@ def test_polariser_axes_of_many_beams_at_once_are_each_beams_own():
         e2 = np.cross(beam, e1)
         a = math.radians(25.0)
         np.testing.assert_allclose(axis, math.cos(a) * e1 + math.sin(a) * e2, atol=1e-12)
+
+
+@pytest.mark.parametrize("half, diffuser", [(20.0, 40.0), (60.0, 2 * math.sqrt(88.5**2 - 60.0**2))])
+def test_a_diffuser_widens_the_beam_in_quadrature_and_keeps_its_power_times_the_transmission(half, diffuser):
+    """A diffuser of full angle D on a beam of half-intensity half-angle h: the new beam halves at
+    √(h² + (D/2)²) (the module's Gaussian-beam rule; 88.5° in the second case, just inside the 89°
+    clamp) and carries 0.9 × the radiant power, both measured here on the cos^m beam (the angle
+    where I(θ) = I0/2, and ∫ I dΩ over the hemisphere by quadrature): guards the clamp
+    `min(..., 89.0)` against 88.0, and the power factor (m' + 1)/(m + 1)."""
+    led = scenes.LedArray(name="d", positions_mm=[[0.0, 0.0, 50.0]], direction=[0.0, 0.0, -1.0], peak_nm=940.0,
+                          fwhm_nm=40.0, radiant_intensity_mW_sr=30.0, half_angle_deg=half, diffuser_deg=diffuser)
+    lights = PointLights.from_led_arrays([led])
+    i0, m = float(lights.intensity_w_sr[0]), float(lights.exponent[0])
+    half_new = math.degrees(math.acos(0.5 ** (1 / m)))
+    assert half_new == pytest.approx(math.hypot(half, diffuser / 2), abs=1e-6)
+
+    def power(intensity, exponent):
+        return quad(lambda t: intensity * math.cos(t) ** exponent * 2 * math.pi * math.sin(t), 0, math.pi / 2)[0]
+
+    m_led = math.log(0.5) / math.log(math.cos(math.radians(half)))
+    assert power(i0, m) == pytest.approx(0.9 * power(30e-3, m_led), rel=1e-6)

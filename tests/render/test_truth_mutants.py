@@ -25,19 +25,12 @@ def oblique_scene():
     })
 
 
-def test_the_centreline_mask_follows_the_distorted_curve_everywhere_in_view():
-    """Every marked pixel lies within 0.75 px of the curve, and every pixel whose centre the curve
-    passes within 0.2 px of is marked (test_truth.py checks only the first, within 1 px): guards the
-    splitting into pieces, the field test and the fixed-point drawing against dropping or moving
-    parts of a strongly distorted, oblique centreline."""
-    scene = oblique_scene()
-    cam = scene.cameras[0]
-    vein = scene.geometry().veins[0]
-    mask = centreline_mask(vein.points_mm, cam)
+def assert_mask_follows_the_curve(mask, points_mm, cam):
+    """Every marked pixel lies within 0.75 px of the dense projection of the polyline, and every
+    pixel whose centre the curve passes within 0.2 px of is marked."""
     calib = calibration(cam)
-    pts = vein.points_mm
     s = np.linspace(0, 1, 100_001)[:, None]
-    dense = np.concatenate([pts[0] + s * (pts[1] - pts[0]), pts[1] + s * (pts[2] - pts[1])])
+    dense = np.concatenate([a + s * (b - a) for a, b in zip(points_mm[:-1], points_mm[1:])])
     cam_pts = dense @ calib["R"].T + calib["t"]
     r = np.hypot(cam_pts[:, 0], cam_pts[:, 1]) / cam_pts[:, 2]
     dense = dense[(cam_pts[:, 2] > 0) & (r <= field_radius(cam))]
@@ -52,6 +45,33 @@ def test_the_centreline_mask_follows_the_distorted_curve_everywhere_in_view():
     inside = (near[:, 0] >= 0) & (near[:, 0] < 64) & (near[:, 1] >= 0) & (near[:, 1] < 48)
     hit = near[close & inside]
     assert len(hit) > 100 and mask[hit[:, 1], hit[:, 0]].all()
+
+
+def test_the_centreline_mask_follows_the_distorted_curve_everywhere_in_view():
+    """Every marked pixel lies within 0.75 px of the curve, and every pixel whose centre the curve
+    passes within 0.2 px of is marked (test_truth.py checks only the first, within 1 px): guards the
+    splitting into pieces, the field test and the fixed-point drawing against dropping or moving
+    parts of a strongly distorted, oblique centreline."""
+    scene = oblique_scene()
+    cam = scene.cameras[0]
+    vein = scene.geometry().veins[0]
+    assert_mask_follows_the_curve(centreline_mask(vein.points_mm, cam), vein.points_mm, cam)
+
+
+def test_the_centreline_mask_follows_the_curve_with_the_world_origin_behind_the_camera():
+    """The same camera and vein moved 5 m along the view direction (the world origin now lies behind
+    the camera, so the extrinsic translation's z is negative) still draw the dense projection of
+    the curve: guards the piece lengths' camera-frame depth `polyline @ R.T + t` in
+    `centreline_mask` against `- t` (a depth 10 m too large: one straight chord per segment)."""
+    scene = oblique_scene()
+    cam = scene.cameras[0]
+    pos = np.asarray(cam.position_mm)
+    shift = 5000.0 * -pos / np.linalg.norm(pos)  # the camera looks at the origin from `pos`
+    moved = type(cam).model_validate({**cam.model_dump(), "position_mm": list(pos + shift),
+                                      "look_at_mm": list(shift)})
+    assert calibration(moved)["t"][2] < 0
+    points = scene.geometry().veins[0].points_mm + shift
+    assert_mask_follows_the_curve(centreline_mask(points, moved), points, moved)
 
 
 def test_every_control_point_lies_inside_every_cameras_image():
