@@ -297,13 +297,20 @@ def check_against(committed: Mapping[str, Any], new: Mapping[str, Any]) -> list[
     return found
 
 
-def write_leaderboard(board: Mapping[str, Any], out_dir: Path) -> tuple[Path, Path]:
-    """Write ``leaderboard.json`` and ``leaderboard.md`` into ``out_dir`` atomically; return both paths."""
+def write_leaderboard(board: Mapping[str, Any], out_dir: Path, *, plots: bool = True) -> tuple[Path, Path]:
+    """Write ``leaderboard.json`` and ``leaderboard.md`` into ``out_dir`` atomically, with the stratified
+    plots (:mod:`benchmark.leaderboard_plots`) beside them and linked from the Markdown when ``plots``;
+    return the JSON and Markdown paths."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     json_path, md_path = out_dir / JSON_NAME, out_dir / MARKDOWN_NAME
     _write_atomic(json_path, json.dumps(board, indent=2, allow_nan=False) + "\n")
-    _write_atomic(md_path, render_markdown(board))
+    names: list[str] = []
+    if plots:
+        from benchmark.leaderboard_plots import write_plots
+
+        names = list(write_plots(board, out_dir))
+    _write_atomic(md_path, render_markdown(board, plots=names))
     return json_path, md_path
 
 
@@ -328,9 +335,10 @@ def select_methods(spec: str, available: Sequence[str]) -> list[str]:
     return names
 
 
-def render_markdown(board: Mapping[str, Any]) -> str:
-    """The leaderboard as Markdown: the ranked table (mean [95 % CI]), failures, each method's parameters,
-    and F1 per stratum."""
+def render_markdown(board: Mapping[str, Any], plots: Sequence[str] = ()) -> str:
+    """The leaderboard as Markdown: the ranked table (mean [95 % CI]), the paired comparisons of
+    adjacent ranks, failures, each method's parameters, links to the ``plots`` (file names beside the
+    Markdown) and F1 or per-vein recall per stratum."""
     methods = board["methods"]
     level = round(100 * board["settings"]["confidence"])
     lines = [
@@ -357,6 +365,11 @@ def render_markdown(board: Mapping[str, Any]) -> str:
         lines += [f"- **{name}**: {methods[name]['error']}" for name in failed]
     lines += ["", "## Parameters", "", "The parameters each method ran with, as recorded in the JSON.", ""]
     lines += [f"- **{name}**: `{json.dumps(methods[name].get('params') or {}, sort_keys=True)}`" for name in board["ranking"]]
+    if plots:
+        from benchmark.leaderboard_plots import plot_links
+
+        lines += ["", "## Plots", "", f"Top methods by stratum, with {level} % intervals.", ""]
+        lines += [link for link in plot_links(plots) for link in (link, "")][:-1]
     strata_names = sorted({s for name in board["ranking"] for s in methods[name].get("strata", {})})
     for stratum in strata_names:
         labels = sorted({lab for name in board["ranking"] for lab in methods[name].get("strata", {}).get(stratum, {})},
