@@ -17,6 +17,12 @@ Conventions where the paper is silent or ambiguous (all parameters):
 - Short artefacts: connected components whose skeleton is shorter than `min_length_px` are removed.
 - The medial-axis skeleton is computed by thinning (scikit-image `skeletonize`), 12x faster here than
   the distance-transform `medial_axis`, for the same one-pixel centre line.
+
+mode="reference" runs the same chain with exact filters where the default takes fast approximations
+(`detectors.methods.hessian`: blur-and-difference Hessians from 4 px, decimated ones from 8 px;
+`detectors.preprocess.gaussian`: decimated blurs above 8 px, the DoG's 40 px among them): every Gaussian,
+Gaussian derivative and local RMS is SciPy's exact filter (truncated at 4 sigma, replicated borders), in
+float64. The paper gives no numbers; the parameters are the same in both modes.
 """
 from __future__ import annotations
 
@@ -25,15 +31,17 @@ from typing import Annotated
 import cv2
 import numpy as np
 from pydantic import Field, field_validator, model_validator
+from scipy import ndimage
 from skimage.morphology import skeletonize
 
 from detectors import preprocess
 from detectors.methods.hessian import Hessian, eigenvalues, hessian, principal_direction
-from detectors.registry import Method, Params
+from detectors.methods.modes import Mode, ModeParams, mode_field
+from detectors.registry import Method
 from detectors.veinmap import VeinMap
 
 
-class Chen2013Params(Params):
+class Chen2013Params(ModeParams):
     """Parameters of the Chen et al. 2013 chain (pixels unless stated)."""
 
     dog_sigma_small_px: float = Field(1.0, gt=0.0, le=20.0, description="inner Gaussian of the difference of Gaussians")
@@ -48,6 +56,7 @@ class Chen2013Params(Params):
     line_samples: int = Field(9, ge=3, le=41, description="samples along the matched line filter (odd)")
     normalisation_sigma_px: float = Field(16.0, gt=0.0, le=200.0, description="scale of the local contrast normalisation")
     min_length_px: int = Field(40, ge=0, le=5000, description="shortest kept vein (skeleton length)")
+    mode: Mode = mode_field()
 
     @field_validator("line_samples")
     @classmethod
@@ -93,6 +102,31 @@ def vesselness(image: np.ndarray, roi: np.ndarray, params: Chen2013Params) -> tu
     return best, principal_direction(best_h)
 
 
+def exact_gaussian(image: np.ndarray, sigma: float, order: tuple[int, int] = (0, 0)) -> np.ndarray:
+    """SciPy's Gaussian (derivative) filter of order (rows, columns), 4 sigma, replicated borders, float64."""
+    return ndimage.gaussian_filter(np.asarray(image, dtype=np.float64), sigma, order=order, mode="nearest", truncate=4.0)
+
+
+def vesselness_reference(image: np.ndarray, roi: np.ndarray, params: Chen2013Params) -> tuple[np.ndarray, Hessian]:
+    """Steps (ii)-(iv) with exact filters: Eq. (1) vesselness of the DoG-band-passed, low-passed image (float64),
+    and the sigma^2-normalised Hessian (x = columns) at the scale of the largest response."""
+    band = exact_gaussian(image, params.dog_sigma_small_px) - exact_gaussian(image, params.dog_sigma_large_px)
+    bright = -exact_gaussian(band, params.lowpass_sigma_px)
+    best = np.zeros(bright.shape)
+    best_h = None
+    for sigma in params.scales_px:
+        h = Hessian(*(sigma**2 * exact_gaussian(bright, sigma, order) for order in ((0, 2), (1, 1), (2, 0))))
+        l1, l2 = eigenvalues(h)
+        s2 = l1**2 + l2**2
+        c2 = params.c_fraction**2 * float(np.max(s2, where=roi, initial=0.0)) or 1.0
+        rb2 = np.divide(l1**2, l2**2, out=np.zeros_like(l1), where=l2 != 0)
+        v = np.where(l2 < 0, np.exp(-rb2 / (2 * params.beta**2)) * (1.0 - np.exp(-s2 / (2 * c2))), 0.0)
+        better = v > best
+        best = np.maximum(best, v)
+        best_h = h if best_h is None else Hessian(*(np.where(better, new, old) for new, old in zip(h, best_h)))
+    return best, best_h
+
+
 def matched_line_filter(
     response: np.ndarray, direction: tuple[np.ndarray, np.ndarray], length_px: float, samples: int
 ) -> np.ndarray:
@@ -123,12 +157,26 @@ def remove_short(mask: np.ndarray, min_length_px: int) -> tuple[np.ndarray, np.n
     return kept, skeleton & kept
 
 
+def local_contrast_normalise_reference(response: np.ndarray, sigma_px: float, floor: float = 0.25) -> np.ndarray:
+    """`preprocess.local_contrast_normalise` with SciPy's exact Gaussian for the local RMS (float64)."""
+    r = np.asarray(response, dtype=np.float64)
+    local_rms = np.sqrt(np.maximum(exact_gaussian(r * r, sigma_px), 0.0))
+    global_rms = float(np.sqrt(np.mean(r * r))) or 1.0
+    return r / np.maximum(local_rms, floor * global_rms)
+
+
 def run(image: np.ndarray, roi: np.ndarray, params: Chen2013Params) -> VeinMap:
-    band = preprocess.difference_of_gaussians(image, params.dog_sigma_small_px, params.dog_sigma_large_px)
-    smooth = preprocess.gaussian(band, params.lowpass_sigma_px)
-    v, direction = vesselness(smooth, roi, params)
-    lines = matched_line_filter(v, direction, params.line_length_px, params.line_samples)
-    normalised = preprocess.local_contrast_normalise(lines, params.normalisation_sigma_px) * roi
+    if params.mode == "reference":
+        v, best_h = vesselness_reference(image, roi, params)
+        direction = principal_direction(Hessian(*(c.astype(np.float32) for c in best_h)))
+        lines = matched_line_filter(v.astype(np.float32), direction, params.line_length_px, params.line_samples)
+        normalised = local_contrast_normalise_reference(lines, params.normalisation_sigma_px) * roi
+    else:
+        band = preprocess.difference_of_gaussians(image, params.dog_sigma_small_px, params.dog_sigma_large_px)
+        smooth = preprocess.gaussian(band, params.lowpass_sigma_px)
+        v, direction = vesselness(smooth, roi, params)
+        lines = matched_line_filter(v, direction, params.line_length_px, params.line_samples)
+        normalised = preprocess.local_contrast_normalise(lines, params.normalisation_sigma_px) * roi
     values = normalised[roi]
     mask = roi & (normalised > preprocess.otsu_threshold(values)) if values.max() > 0 else np.zeros_like(roi)
     mask, skeleton = remove_short(mask, params.min_length_px)

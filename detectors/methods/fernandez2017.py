@@ -10,6 +10,8 @@ the foreground's edges. The extraction is either Miura's maximum curvature or k-
 The 10 and 15 px widths are for the paper's 636 x 508 px SWIR frames. `paper_scale_params(width)`
 gives the same widths as fractions of another frame's width (round(w x width / 636), at least 1 px),
 which is how the leaderboard runs these pipelines on its small frames; the defaults stay the paper's.
+mode="reference" fixes every parameter to the paper's (the defaults; widths unscaled) and clusters with
+`kmeans`' reference convention (the paper's 3 clusters over the whole masked frame, as the default does).
 """
 from __future__ import annotations
 
@@ -21,7 +23,8 @@ from pydantic import Field
 
 from detectors import preprocess
 from detectors.methods import kmeans, max_curvature
-from detectors.registry import Method, Params
+from detectors.methods.modes import Mode, ModeParams, mode_field
+from detectors.registry import Method
 from detectors.veinmap import VeinMap
 
 
@@ -44,8 +47,16 @@ def paper_scale_params(frame_width_px: int) -> dict[str, Any]:
     return {"dilation_widths_px": scaled_dilation_widths_px(frame_width_px)}
 
 
-class Fernandez2017Params(Params):
+class Fernandez2017Params(ModeParams):
     """The paper's preprocessing parameters (MATLAB defaults where the paper gives none)."""
+
+    REFERENCE = {
+        "segment_foreground": True,
+        "dilation_widths_px": PAPER_DILATION_WIDTHS_PX,
+        "clahe_clip_limit": 0.01,
+        "clahe_tiles": 8,
+        "saturation": 0.01,
+    }
 
     segment_foreground: bool = Field(True, description="Otsu foreground/background split (off: the whole frame is skin)")
     dilation_widths_px: tuple[Annotated[int, Field(ge=1, le=101)], ...] = Field(
@@ -57,13 +68,17 @@ class Fernandez2017Params(Params):
 
 
 class Fernandez2017MaxCurvatureParams(Fernandez2017Params):
+    REFERENCE = {**Fernandez2017Params.REFERENCE, "sigma": 5.0}
     sigma: float = Field(5.0, gt=0.0, le=50.0, description="maximum curvature's Gaussian scale (pixels)")
+    mode: Mode = mode_field()
 
 
 class Fernandez2017KMeansParams(Fernandez2017Params):
+    REFERENCE = {**Fernandez2017Params.REFERENCE, "n_clusters": 3}
     n_clusters: int = Field(3, ge=2, le=8, description="k-means clusters (the paper: background, tissue, veins)")
     n_init: int = Field(5, ge=1, le=50, description="k-means++ restarts")
     seed: int = Field(0, ge=0, description="seed of the k-means++ initialisation")
+    mode: Mode = mode_field()
 
 
 def masked_enhanced_images(image: np.ndarray, roi: np.ndarray, params: Fernandez2017Params) -> list[tuple[np.ndarray, np.ndarray]]:

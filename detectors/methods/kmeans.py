@@ -7,6 +7,10 @@ pixels one by one, at a fraction of the cost. Levels are 1/4095 apart (12 bit), 
 
 The bare method clusters the ROI's pixels: give it the skin as ROI, since on a raw frame with a dark
 background the darkest cluster is the background (`fernandez2017_kmeans` handles raw frames).
+
+mode="reference" is the paper's use: its image with the pixels outside the ROI set to 0, every pixel of
+the frame clustered into 3 (background, surrounding tissue, veins), the vein cluster the darkest one whose
+members lie mostly inside the ROI.
 """
 from __future__ import annotations
 
@@ -17,19 +21,27 @@ from pydantic import Field
 from sklearn.cluster import KMeans
 from threadpoolctl import ThreadpoolController
 
-from detectors.registry import Method, Params
+from detectors.methods.modes import Mode, ModeParams, mode_field
+from detectors.registry import Method
 from detectors.veinmap import VeinMap
 
 #: Highest grey level of the histogram the clustering runs on (levels 0..4095).
 LEVELS = 4095
 
 
-class KMeansParams(Params):
-    """Parameters of the k-means vein clustering."""
+#: The paper's number of clusters: background, surrounding tissue, veins.
+PAPER_CLUSTERS = 3
+
+
+class KMeansParams(ModeParams):
+    """Parameters of the k-means vein clustering; mode "reference" fixes the paper's 3 clusters."""
+
+    REFERENCE = {"n_clusters": PAPER_CLUSTERS}
 
     n_clusters: int = Field(3, ge=2, le=8, description="number of intensity clusters (the paper: 3)")
     n_init: int = Field(5, ge=1, le=50, description="k-means++ restarts; the lowest-error one is kept")
     seed: int = Field(0, ge=0, description="seed of the k-means++ initialisation")
+    mode: Mode = mode_field()
 
 
 @lru_cache(maxsize=1)
@@ -76,6 +88,9 @@ def vein_cluster(image: np.ndarray, roi: np.ndarray, params: KMeansParams, clust
 
 
 def run(image: np.ndarray, roi: np.ndarray, params: KMeansParams) -> VeinMap:
+    if params.mode == "reference":
+        masked = np.where(roi, image, np.float32(0.0)).astype(np.float32)
+        return vein_cluster(masked, roi, params, cluster_whole_frame=True)
     return vein_cluster(image, roi, params)
 
 

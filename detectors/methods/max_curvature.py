@@ -13,6 +13,9 @@ Steps, with the conventions of the finger-vein community's reference implementat
 3. Connection of centres, per direction: C = min(max(V[+1], V[+2]), max(V[-1], V[-2])) along the line,
    zero within two pixels of the line's ends; G = max over the four directions.
 4. Binarisation at the median of the positive values of G.
+
+The default is already the reference (bob.bio.vein's sigma = 5); mode="reference" is accepted, for the same
+interface as the other classic methods, and fixes sigma to 5.
 """
 from __future__ import annotations
 
@@ -23,14 +26,18 @@ import cv2
 import numpy as np
 from pydantic import Field
 
-from detectors.registry import Method, Params
+from detectors.methods.modes import Mode, ModeParams, mode_field
+from detectors.registry import Method
 from detectors.veinmap import VeinMap
 
 
-class MaxCurvatureParams(Params):
-    """Parameters of the maximum-curvature method."""
+class MaxCurvatureParams(ModeParams):
+    """Parameters of the maximum-curvature method; both modes run the reference algorithm."""
+
+    REFERENCE = {"sigma": 5.0}
 
     sigma: float = Field(5.0, gt=0.0, le=50.0, description="Gaussian scale of the profile derivatives (pixels), Miura's sigma")
+    mode: Mode = mode_field()
 
 
 def gaussian_kernels(sigma: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
