@@ -1,4 +1,4 @@
-"""Stock Mitsuba 3 scenes for the renderer's performance comparison (`benchmark.perf_render`).
+"""Stock Mitsuba 3 scenes for the renderer's performance comparison (`benchmark.perf.render`).
 
 Everything here is plain Mitsuba: `volpath` with Russian roulette off (`rr_depth = max_depth`),
 `homogeneous` media with `hg` phase functions, media bounded by `rectangle`/`cube` shapes, a

@@ -1,7 +1,7 @@
 """Dataset generation throughput (issue #4, done-when): 1 vs 2 local workers, the bench-small set,
 and an estimate for one full-resolution SWIR + TOF + stereo sample.
 
-Run ``python -m benchmark.perf_dataset``; prints a table and writes ``results/perf_dataset.json`` and
+Run ``python -m benchmark.perf.dataset``; prints a table and writes ``results/perf_dataset.json`` and
 ``results/perf_dataset.md``. Every worker renders with one Dr.Jit thread (bit-reproducible samples,
 see ``render/dataset/task.py``), so K workers use K cores.
 
@@ -43,7 +43,7 @@ from render.dataset.recipes import recipe
 from scenes import Scene, load_scene
 from render.io import write_text
 
-RESULTS = Path(__file__).resolve().parent.parent / "results"
+RESULTS = Path(__file__).resolve().parents[2] / "results"
 SCALING = {"preset": "bench-small", "samples": 8, "seed": 3, "vary": "",
            "overrides": {"render.spp": 8}}
 SCALING_REPEATS = 3
@@ -183,7 +183,7 @@ def to_markdown(report: dict) -> str:
     sc, bs = report["scaling"], report["bench_small"]
     d = sc["dataset"]
     lines = [
-        "# Dataset generation throughput (`python -m benchmark.perf_dataset`)",
+        "# Dataset generation throughput (`python -m benchmark.perf.dataset`)",
         "",
         f"{report['machine']['platform']}, {report['machine']['cores']} cores; one Dr.Jit thread per worker. The "
         "machine is shared with other engineers, so each part gives its time (UTC) and the load average (1 min) "

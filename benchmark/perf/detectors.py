@@ -1,6 +1,6 @@
 """Milliseconds per 636 x 508 frame for every vein-extraction method, single-threaded and on all cores.
 
-Run ``python -m benchmark.perf_detectors`` from the repository root; prints a table and writes
+Run ``python -m benchmark.perf.detectors`` from the repository root; prints a table and writes
 ``results/perf_detectors.json`` and ``results/perf_detectors.md``. The frame is the test phantom's
 easy scene (``tests/detectors/phantom.py``, seed 7, the SWIR camera's 636 x 508) unless ``--image`` gives
 one. Each method runs with its default parameters through ``detectors.get(name)(image)``: median of
@@ -33,7 +33,7 @@ from detectors.learned import model as learned_model
 from detectors.learned import train as learned_train
 from render.io import write_text
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 RESULTS = ROOT / "results"
 PHANTOM = ROOT / "tests" / "detectors" / "phantom.py"
 
@@ -115,7 +115,7 @@ def measure(image: np.ndarray, repeats: int, budget_s: float, weights: Path | No
 def markdown(report: dict) -> str:
     machine = report["machine"]
     lines = [
-        "# Vein-extraction timings (`python -m benchmark.perf_detectors`)",
+        "# Vein-extraction timings (`python -m benchmark.perf.detectors`)",
         "",
         f"{report['created_utc']}, {machine['platform']}, {machine['cores']} cores, OpenCV {machine['opencv']}, "
         f"NumPy {machine['numpy']}; frame {report['frame']}; median of up to {report['repeats']} runs after a "
@@ -139,7 +139,7 @@ def markdown(report: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m benchmark.perf_detectors", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m benchmark.perf.detectors", description=__doc__.split("\n\n")[0])
     parser.add_argument("--image", type=Path, help="time on this frame instead of the phantom (PNG/EXR/.npy)")
     parser.add_argument("--repeats", type=int, default=21, help="most timed runs per method and thread setting")
     parser.add_argument("--budget-s", type=float, default=3.0, help="time budget per method and setting (fewer runs for slow methods)")
@@ -149,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.repeats < 1 or args.budget_s <= 0:
         parser.error("--repeats must be >= 1 and --budget-s > 0")
     if args.image:
-        from detectors.cli import read_image
+        from detectors.image_io import read_image
 
         image, frame = read_image(args.image), args.image.name
     else:

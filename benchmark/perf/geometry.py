@@ -1,6 +1,6 @@
 """Per-frame timings of the geometry stage (issue #5, item 5), single-threaded and on all cores.
 
-Run ``python -m benchmark.perf_geometry``; prints a table and writes ``results/perf_geometry.json`` and
+Run ``python -m benchmark.perf.geometry``; prints a table and writes ``results/perf_geometry.json`` and
 ``results/perf_geometry.md``. Inputs are the exactly known synthetic scenes of
 ``detectors.geometry.synthetic`` (SR4000 176×144 TOF frame, 636×508 SWIR frame, 320×240 stereo pair and
 needle frame). OpenCV's thread count is set per column; the NumPy parts run on one core either way.
@@ -38,7 +38,7 @@ from detectors.geometry import (
 from detectors.geometry.synthetic import CylinderScene, camera_rays, look_at, render_needle
 from render.io import write_text
 
-RESULTS = Path(__file__).resolve().parent.parent / "results"
+RESULTS = Path(__file__).resolve().parents[2] / "results"
 #: Targets from the issue, for the 2-core development machine (ms, or Hz for SGBM).
 TARGETS = {
     "registration": "≤ 5 ms per frame (paper 1: 140 ms for its registration procedure; its RANSAC runs once, offline)",
@@ -140,7 +140,7 @@ def run(repeats: int) -> dict:
 def to_markdown(report: dict) -> str:
     machine = report["machine"]
     lines = [
-        "# Geometry stage timings (`python -m benchmark.perf_geometry`)",
+        "# Geometry stage timings (`python -m benchmark.perf.geometry`)",
         "",
         f"{report['created_utc']}, {machine['platform']}, {machine['cores']} cores, OpenCV {machine['opencv']}; "
         f"median of {report['repeats']}–{10 * report['repeats']} runs after a warm-up. The machine is shared, so "

@@ -8,7 +8,7 @@ side in the same run, the reference walk on the same frame at `--reference-spp`:
 1/(σ²·t) of each, and their ratio. The CPU time (all threads of this process) does not grow when
 other work shares the machine, so CPU s / 2 bounds the wall time on two idle cores from below.
 
-    .venv/bin/python -m benchmark.perf_kernel [--reference-spp 2] [--quick]
+    .venv/bin/python -m benchmark.perf.kernel [--reference-spp 2] [--quick]
 """
 from __future__ import annotations
 
@@ -111,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{preset}/{camera} {row['band_nm']:.1f} nm: kernel {row['kernel_seconds']:.0f} s "
                   f"({row['kernel_cpu_seconds']:.0f} CPU s) at {row['kernel_median_rel_se']:.4f}", flush=True)
             rows.append(row)
-    context = {"command": "python -m benchmark.perf_kernel" + (" --quick" if args.quick else ""),
+    context = {"command": "python -m benchmark.perf.kernel" + (" --quick" if args.quick else ""),
                "code_version": code_version(), "machine": platform.platform(), "load": os.getloadavg()[0]}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -1,7 +1,7 @@
 """Renderer performance against stock Mitsuba 3 (issue #3): camera paths/s, scattering events/s and the
 time to reach 3 % per-pixel noise on a 256×256 skin image at 940 nm, plus slab throughput per core.
 
-Run ``python -m benchmark.perf_render``; prints tables and writes ``results/perf_render.json`` and
+Run ``python -m benchmark.perf.render``; prints tables and writes ``results/perf_render.json`` and
 ``results/perf_render.md``. ``--slab-only --threads 1`` prints only the slab section as JSON (the full
 run calls it in a subprocess for the single-core figures).
 
@@ -52,7 +52,7 @@ from render.scene_optics import region_coefficients
 from render.slab import simulate_slab
 from render.io import write_text
 
-RESULTS = Path(__file__).resolve().parent.parent / "results"
+RESULTS = Path(__file__).resolve().parents[2] / "results"
 BAND_NM = 940.0
 #: Path length limit for every renderer; Russian roulette off (design card: < 0.2 % loss at 3000).
 MAX_DEPTH = 3000
@@ -323,9 +323,9 @@ def slab_benchmark(scale: float = 1.0) -> dict:
 
 def _single_thread_slabs(scale: float) -> dict:
     """`slab_benchmark` in a fresh process with one Dr.Jit thread."""
-    command = [sys.executable, "-m", "benchmark.perf_render", "--slab-only", "--threads", "1", "--slab-scale", str(scale)]
+    command = [sys.executable, "-m", "benchmark.perf.render", "--slab-only", "--threads", "1", "--slab-scale", str(scale)]
     done = subprocess.run(command, check=True, capture_output=True, text=True,
-                          cwd=Path(__file__).resolve().parent.parent)
+                          cwd=Path(__file__).resolve().parents[2])
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
@@ -337,7 +337,7 @@ def _g(x: float, digits: int = 3) -> str:
 def to_markdown(report: dict) -> str:
     image = report["image"]
     lines = [
-        "# Renderer performance (`python -m benchmark.perf_render`)",
+        "# Renderer performance (`python -m benchmark.perf.render`)",
         "",
         f"{report['created_utc']}, {report['machine']['platform']}, {report['machine']['cores']} cores, "
         f"Mitsuba {report['machine']['mitsuba']} `{report['machine']['variant']}`. The machine is shared with other "
