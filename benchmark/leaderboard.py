@@ -44,8 +44,10 @@ SCHEMA_VERSION = 2
 READABLE_SCHEMA_VERSIONS = (1, 2)
 JSON_NAME = "leaderboard.json"
 MARKDOWN_NAME = "leaderboard.md"
-#: The per-image scores kept in each method's record (for the paired comparisons), aligned with ``sample_ids``.
+#: The per-image scores kept in each method's record (for the paired comparisons), aligned with ``sample_ids``,
+#: rounded to PER_IMAGE_DECIMALS (1e-6 is far below any bootstrap interval's width; it keeps the JSON small).
 PER_IMAGE_METRICS = ("f1", "mcc")
+PER_IMAGE_DECIMALS = 6
 #: The ranks compared besides adjacent ones (1-based): the issue's "top above the 5th".
 EXTRA_PAIRS = ((1, 5),)
 #: Absolute tolerance floor of the regression check (metric units, scores in [0, 1] or [-1, 1]).
@@ -440,7 +442,8 @@ def _evaluate(
         "params": params,
         "metrics": {key: interval.to_dict() for key, interval in metrics.items()},
         "ms_per_frame": _timing(times_ms),
-        "per_image": {key: [_json_float(r.get(key, math.nan)) for r in image_records] for key in PER_IMAGE_METRICS},
+        "per_image": {key: [_json_float(round(r.get(key, math.nan), PER_IMAGE_DECIMALS)) for r in image_records]
+                      for key in PER_IMAGE_METRICS},
         "strata": _strata(samples, image_records, vein_records, strata, summary_args),
     }
 

@@ -234,12 +234,12 @@ def test_per_image_scores_and_the_paired_comparison_of_the_ranking(board):
     assert board["schema_version"] == 2 and board["sample_ids"] == [f"s{i}" for i in range(8)]
     thresh, halved = board["methods"]["thresh"]["per_image"], board["methods"]["halved"]["per_image"]
     assert set(thresh) == {"f1", "mcc"} and thresh["f1"] == pytest.approx([1.0] * 8, abs=1e-12)
-    # halved: 2/3 on the seven vein images, 1 on the vein-free s7
-    assert halved["f1"] == pytest.approx([2 / 3] * 7 + [1.0], abs=1e-12)
+    # halved: 2/3 on the seven vein images, 1 on the vein-free s7 (kept to 6 decimals)
+    assert halved["f1"] == [0.666667] * 7 + [1.0]
     assert "per_image" not in board["methods"]["raises"]
     [pair] = board["pairs"]  # two successful methods: one adjacent pair, no rank 5
     assert (pair["rank_a"], pair["rank_b"], pair["a"], pair["b"], pair["metric"]) == (1, 2, "thresh", "halved", "f1")
-    assert pair["difference"]["value"] == pytest.approx(7 / 3 / 8, abs=1e-12) and pair["difference"]["n"] == 8
+    assert pair["difference"]["value"] == pytest.approx(7 / 3 / 8, abs=1e-6) and pair["difference"]["n"] == 8
     assert pair["differ"] and pair["difference"]["low"] > 0.0
 
 
