@@ -92,7 +92,7 @@ def ensure_weights(
         print(f"learned_pixel: {stale}; training on {identity!r} "
               f"({n_images if n_images is not None else 'all'} images, seed {seed}) -> {path}", flush=True)
     start = time.perf_counter()
-    with _progress(progress, n_images) as advance:
+    with _Progress(progress, n_images) as advance:
         model = train(examples, hidden=tuple(hidden), samples_per_class=per_image, max_iter=max_iter, seed=seed,
                       source=identity, on_image=advance,
                       extra_metadata={"identity": identity, "training_key": path.stem.split("-", 1)[1]})
@@ -118,7 +118,7 @@ def _stale_reason(path: Path, identity: str) -> str | None:
     return None
 
 
-class _progress:
+class _Progress:
     """Context manager yielding a per-image `advance()` callback: a rich bar when enabled, else a no-op."""
 
     def __init__(self, enabled: bool, total: int | None):

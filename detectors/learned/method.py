@@ -54,6 +54,7 @@ class LearnedPixelParams(Params):
     )
     weights_sha256: str = Field(
         "",
+        pattern=r"^([0-9a-f]{64})?$",
         description="sha256 (hex) of the weights file's bytes; recorded by every run, checked when given",
     )
     threshold: float = Field(0.5, gt=0.0, lt=1.0, description="vein when P(vein) exceeds this")
