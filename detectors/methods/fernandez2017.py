@@ -1,6 +1,6 @@
 """Fernández & Armada 2017 (SWIR + TOF vein localisation): their preprocessing + vein extraction.
 
-Pipeline (Sect. 3 of the paper): Otsu's threshold splits the frame into foreground (the limb) and
+Pipeline (Sect. 2 of the paper): Otsu's threshold splits the frame into foreground (the limb) and
 background; the background is dilated twice, with 10 and 15 px square elements, giving two masks; each
 mask is applied to the original image (pixels outside set to 0), followed by CLAHE and an intensity
 adjustment that saturates 1 % of the data at each end; the veins are extracted from each of the two
