@@ -76,7 +76,7 @@ CASES = {
         Case("sato", (80, 96),
              lambda im, roi: sato1998.sato_mask(im, roi, S),
              lambda im, roi: sato1998.sato_mask(im, roi, S, gamma=0.0),
-             "dropping the shape factor (gamma = 0: |l2| alone, close to scikit-image's sato)",
+             "dropping the shape factor (gamma = 0: abs(l2) alone, close to scikit-image's sato)",
              params=(("sigmas_px", S),)),
         Case("meijering", (80, 96),
              lambda im, roi: meijering2004.meijering_mask(im, roi, S),
