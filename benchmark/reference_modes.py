@@ -6,7 +6,8 @@ For every classic method: its reference mode and the independent transcription o
 the pixels on which they disagree, the disagreement of the transcription's mutant (the one-line change the
 test guards against, which the image must expose), and how far the scaled default is from the reference on
 the same image. Maximum curvature is compared with tests/detectors/miura2007_reference.py. The table also
-says what the scaled default changes and why.
+says what the scaled default changes and why. Paper 1's pipelines run on a raw frame (a limb on a dark
+background) with their paper's 10 and 15 px dilations, both modes.
 
 Run: `python -m benchmark.reference_modes`; writes results/reference_modes.{md,json}.
 """
@@ -79,8 +80,11 @@ ABOUT = {
         "per-scale maximum",
         "the library filter the leaderboard was built on"),
     "kmeans": (
-        "Fernández & Armada 2017 (Sensors 17:897), Eq. (1)", "the paper's masked image, 3 clusters",
-        "clusters only the ROI's pixels (n_clusters 3 by default, free)",
+        "Fernández & Armada 2017 (Sensors 17:897), Eq. (1)",
+        "the paper's masked image (outside the ROI set to 0), 3 clusters, Eq. (1)'s exact minimum (1-D dynamic "
+        "programming, Wang & Song 2011)",
+        "clusters only the ROI's pixels, at 4096 levels, by scikit-learn's k-means++ (5 restarts: a local minimum "
+        "of Eq. (1), which can lie above the exact one)",
         "on a skin ROI the darkest cluster is then the veins directly, without the zeroed background cluster"),
     "chen2013": (
         "Chen, Nikitczuk, Nikitczuk, Maguire & Yarmush 2013 (Technology), Eq. (1)",
@@ -90,14 +94,16 @@ ABOUT = {
         "speed on full frames: the Hessians 3x faster from 4 px (within 1.1 %) and 5-10x from 8 px (within 3 %), "
         "as `detectors.methods.hessian` measures; the wide blurs 10-30x (within 0.5 % on smooth fields)"),
     "fernandez2017_max_curvature": (
-        "Fernández & Armada 2017 (Sensors 17:897), Sect. 2", "MATLAB semantics (graythresh, imdilate, adapthisteq, "
-        "imadjust/stretchlim) as `detectors.preprocess`",
-        "the defaults are the paper's; the bench scales the 10 and 15 px dilations to its frame width",
-        "the paper's sizes are for 636 px wide frames"),
+        "Fernández & Armada 2017 (Sensors 17:897), Sect. 2",
+        "MATLAB's tools (graythresh, imdilate, adapthisteq with its ClipLimit on Zuiderveld 1994's CLAHE as "
+        "OpenCV runs it, imadjust/stretchlim); max_curvature's reference",
+        "nothing in the defaults (the paper's); the bench passes its frames' width-scaled 10 and 15 px dilations",
+        "the paper's sizes are for its 636 px wide frames"),
     "fernandez2017_kmeans": (
-        "Fernández & Armada 2017 (Sensors 17:897), Sect. 2", "as fernandez2017_max_curvature, with kmeans' reference",
-        "the defaults are the paper's; the bench scales the 10 and 15 px dilations to its frame width",
-        "the paper's sizes are for 636 px wide frames"),
+        "Fernández & Armada 2017 (Sensors 17:897), Sect. 2 and Eq. (1)",
+        "as fernandez2017_max_curvature, with kmeans' reference (Eq. (1)'s exact minimum)",
+        "k-means++ (a local minimum of Eq. (1)); the bench passes its frames' width-scaled 10 and 15 px dilations",
+        "the paper's sizes are for its 636 px wide frames"),
 }
 
 
@@ -146,7 +152,7 @@ def measure() -> list[dict]:
         seconds = time.perf_counter() - start
         got = _mask(name, image, roi, {**params, "mode": "reference"})
         scaled = _mask(name, image, roi, params)
-        rows.append(_row(name, case.shape, got, expected, case.mutant(image, roi), scaled, case.guards, seconds,
+        rows.append(_row(name, _describe(case), got, expected, case.mutant(image, roi), scaled, case.guards, seconds,
                          detectors.get(name, mode="reference", **params).params_dict()))
     case = cases.CASES["kmeans"]
     image, roi = case.image(), case.roi()
@@ -154,16 +160,21 @@ def measure() -> list[dict]:
     expected = _miura2007().maximum_curvature(image, 5.0, roi)
     seconds = time.perf_counter() - start
     got = detectors.get("max_curvature", mode="reference")(image, roi).mask
-    rows.append(_row("max_curvature", case.shape, got, expected, None, detectors.get("max_curvature")(image, roi).mask,
+    rows.append(_row("max_curvature", _describe(case), got, expected, None, detectors.get("max_curvature")(image, roi).mask,
                      "(tests/detectors/test_max_curvature.py)", seconds, detectors.get("max_curvature", mode="reference").params_dict()))
-    for name in ("fernandez2017_max_curvature", "fernandez2017_kmeans"):
-        rows.append({"method": name, "params": detectors.get(name, mode="reference").params_dict(), "image": None})
     return rows
 
 
-def _row(name, shape, got, expected, mutant, scaled, guards, seconds, params) -> dict:
+def _describe(case) -> str:
+    h, w = case.shape
+    if case.raw_frame:
+        return f"`limb_on_background` {h} x {w} px, seed 0 (24 px of dark background on the left), no ROI"
+    return f"`veins_on_gradient` {h} x {w} px, seed 0, ROI without the 12 leftmost columns"
+
+
+def _row(name, image, got, expected, mutant, scaled, guards, seconds, params) -> dict:
     return {
-        "method": name, "params": params, "image": f"{shape[0]} x {shape[1]} px, seed 0",
+        "method": name, "params": params, "image": image,
         "pixels": int(got.size), "vein_pixels": int(expected.sum()),
         "disagreeing": int(np.sum(got != expected)), "disagreeing_pct": 100.0 * float(np.mean(got != expected)),
         "mutant_pct": None if mutant is None else 100.0 * float(np.mean(mutant != expected)),
@@ -180,18 +191,13 @@ def _table(rows: list[dict]) -> list[str]:
         lines += [f"### {row['method']}", "", "| | |", "|---|---|", f"| paper | {paper} |",
                   f"| conventions where the paper is silent | {implementation} |",
                   f"| reference-mode parameters | `mode=\"reference\"`: {params} |"]
-        if row["image"] is None:
-            lines += ["| test image | none: its CLAHE (MATLAB adapthisteq) has no transcription yet; its extraction steps are "
-                      "tested as max_curvature and kmeans |"]
-        else:
-            ok = "within" if row["disagreeing_pct"] <= 100 * MAX_DISAGREEMENT else "OUTSIDE"
-            lines += [f"| test image | `veins_on_gradient` {row['image']}, ROI without the 12 leftmost columns; "
-                      f"{row['vein_pixels']} vein pixels in the known output |",
-                      f"| pixels disagreeing | {row['disagreeing']} of {row['pixels']} = {row['disagreeing_pct']:.3f} % "
-                      f"({ok} the 0.05 % bound) |"]
-            if row["mutant_pct"] is not None:
-                lines += [f"| guarded change | {row['guards']}: {row['mutant_pct']:.2f} % of pixels change |"]
-            lines += [f"| scaled default vs reference on this image | {row['scaled_vs_reference_pct']:.2f} % of pixels differ |"]
+        ok = "within" if row["disagreeing_pct"] <= 100 * MAX_DISAGREEMENT else "OUTSIDE"
+        lines += [f"| test image | {row['image']}; {row['vein_pixels']} vein pixels in the known output |",
+                  f"| pixels disagreeing | {row['disagreeing']} of {row['pixels']} = {row['disagreeing_pct']:.3f} % "
+                  f"({ok} the 0.05 % bound) |"]
+        if row["mutant_pct"] is not None:
+            lines += [f"| guarded change | {row['guards']}: {row['mutant_pct']:.2f} % of pixels change |"]
+        lines += [f"| scaled default vs reference on this image | {row['scaled_vs_reference_pct']:.2f} % of pixels differ |"]
         lines += [f"| what the scaled default changes | {differs} |", f"| why | {why} |", ""]
     return lines
 
@@ -215,7 +221,7 @@ def main(argv: list[str] | None = None) -> int:
     ]
     write_text(RESULTS / "reference_modes.md", "\n".join(header + _table(rows)))
     write_json(RESULTS / "reference_modes.json", {"rows": rows, "max_disagreement": MAX_DISAGREEMENT, "code_version": code_version()})
-    worst = max(row["disagreeing_pct"] for row in rows if row["image"] is not None)
+    worst = max(row["disagreeing_pct"] for row in rows)
     print(f"results/reference_modes.md written: {len(rows)} methods, worst disagreement {worst:.3f} %")
     return 0 if worst <= 100 * MAX_DISAGREEMENT else 1
 

@@ -11,7 +11,7 @@ The 10 and 15 px widths are for the paper's 636 x 508 px SWIR frames. `paper_sca
 gives the same widths as fractions of another frame's width (round(w x width / 636), at least 1 px),
 which is how the leaderboard runs these pipelines on its small frames; the defaults stay the paper's.
 mode="reference" fixes every parameter to the paper's (the defaults; widths unscaled) and clusters with
-`kmeans`' reference convention (the paper's 3 clusters over the whole masked frame, as the default does).
+`kmeans`' reference mode (Eq. (1)'s exact minimum instead of a k-means++ local one).
 """
 from __future__ import annotations
 
@@ -75,6 +75,7 @@ class Fernandez2017MaxCurvatureParams(Fernandez2017Params):
 
 class Fernandez2017KMeansParams(Fernandez2017Params):
     REFERENCE = {**Fernandez2017Params.REFERENCE, "n_clusters": 3}
+    UNUSED_BY_REFERENCE = ("n_init", "seed")
     n_clusters: int = Field(3, ge=2, le=8, description="k-means clusters (the paper: background, tissue, veins)")
     n_init: int = Field(5, ge=1, le=50, description="k-means++ restarts")
     seed: int = Field(0, ge=0, description="seed of the k-means++ initialisation")
@@ -110,7 +111,10 @@ def run_max_curvature(image: np.ndarray, roi: np.ndarray, params: Fernandez2017M
 
 
 def run_kmeans(image: np.ndarray, roi: np.ndarray, params: Fernandez2017KMeansParams) -> VeinMap:
-    cluster_params = kmeans.KMeansParams(n_clusters=params.n_clusters, n_init=params.n_init, seed=params.seed)
+    if params.mode == "reference":
+        cluster_params = kmeans.KMeansParams(mode="reference")
+    else:
+        cluster_params = kmeans.KMeansParams(n_clusters=params.n_clusters, n_init=params.n_init, seed=params.seed)
     results = [
         kmeans.vein_cluster(enhanced, mask, cluster_params, cluster_whole_frame=True)
         for mask, enhanced in masked_enhanced_images(image, roi, params)

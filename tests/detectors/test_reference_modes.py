@@ -94,7 +94,7 @@ def test_max_curvature_default_is_its_reference():
         assert np.mean(got != expected) <= MAX_DISAGREEMENT
 
 
-@pytest.mark.parametrize("name", sorted(CASES) + ["max_curvature", "fernandez2017_max_curvature", "fernandez2017_kmeans"])
+@pytest.mark.parametrize("name", sorted(CASES) + ["max_curvature"])
 def test_scaled_mode_is_the_unrecorded_default(name):
     """Guards against the mode changing the default runs or their records: mode="scaled" is the default
     and is not recorded; a reference run records its mode."""

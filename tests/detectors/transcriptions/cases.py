@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import chen2013, choi2009, fernandez2017, frangi1998, huang2010, meijering2004, miura2004, sato1998
-from .images import veins_on_gradient
+from .images import limb_on_background, veins_on_gradient
 from .kernels import otsu_mask
 
 #: Scales of the three line filters and of Chen et al.'s chain in the tests (px).
@@ -35,13 +35,15 @@ class Case:
     guards: str
     params: tuple[tuple[str, object], ...] = ()
     seed: int = 0
+    raw_frame: bool = False  # a limb on a dark background, no ROI: the pipelines segment it themselves
 
     def image(self) -> np.ndarray:
         """The test image as the detectors receive it (float32)."""
-        return veins_on_gradient(self.shape, seed=self.seed).astype(np.float32)
+        draw = limb_on_background if self.raw_frame else veins_on_gradient
+        return draw(self.shape, seed=self.seed).astype(np.float32)
 
     def roi(self) -> np.ndarray:
-        return roi_without_left_strip(self.shape)
+        return np.ones(self.shape, dtype=bool) if self.raw_frame else roi_without_left_strip(self.shape)
 
 
 def _chen(dark_model: bool) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
@@ -90,5 +92,13 @@ CASES = {
         Case("chen2013", (80, 96), _chen(True), _chen(False),
              "reading Eq. (1)'s printed case literally (V = 0 where l2 < 0) against the paper's dark-vein model",
              params=tuple(CHEN_PARAMS.items())),
+        Case("fernandez2017_max_curvature", (80, 96),
+             lambda im, roi: fernandez2017.max_curvature_pipeline(im, roi),
+             lambda im, roi: fernandez2017.max_curvature_pipeline(im, roi, tol=0.0),
+             "an intensity adjustment that saturates 0 % instead of the paper's 1 % at each end", raw_frame=True),
+        Case("fernandez2017_kmeans", (80, 96),
+             lambda im, roi: fernandez2017.kmeans_pipeline(im, roi),
+             lambda im, roi: fernandez2017.kmeans_pipeline(im, roi, combine=np.logical_or),
+             "combining the two masks' results with OR instead of the paper's AND", raw_frame=True),
     )
 }

@@ -23,6 +23,15 @@ def veins_on_gradient(shape: tuple[int, int] = (96, 128), seed: int = 0, noise_s
     return np.clip(np.round(image * 255.0) / 255.0, 0.0, 1.0)
 
 
+def limb_on_background(shape: tuple[int, int] = (80, 96), seed: int = 0, background_px: int = 24) -> np.ndarray:
+    """`veins_on_gradient` with its `background_px` leftmost columns a dark background (level 15 of 255,
+    seeded noise): a raw frame for the pipelines that segment the limb themselves."""
+    image = veins_on_gradient(shape, seed)
+    noise = np.random.default_rng(seed + 1).normal(0.0, 1.0, (shape[0], background_px))
+    image[:, :background_px] = np.clip(np.round(15.0 + noise), 0, 255) / 255.0
+    return image
+
+
 def flat_bands(shape: tuple[int, int], columns_widths: list[tuple[int, int]], background: int = 160,
                vein: int = 100) -> np.ndarray:
     """Noise-free 8-bit image: flat `background` level with vertical bands at level `vein`, given as

@@ -50,8 +50,13 @@ def otsu_mask(values: np.ndarray, roi: np.ndarray) -> np.ndarray:
     if hi <= lo:
         return np.zeros(v.shape, dtype=bool)
     levels = np.rint((v - lo) * 255.0 / (hi - lo))
+    return roi & (levels > otsu_level(levels[roi]))
+
+
+def otsu_level(levels: np.ndarray) -> int:
+    """Otsu's level k* of integer levels 0..255: the class of levels <= k* is the darker one."""
     counts = [0] * 256
-    for level in levels[roi]:
+    for level in np.ravel(levels):
         counts[int(level)] += 1
     total = float(sum(counts))
     p = [c / total for c in counts]
@@ -66,7 +71,7 @@ def otsu_mask(values: np.ndarray, roi: np.ndarray) -> np.ndarray:
         between = (mu_t * omega - mu) ** 2 / (omega * (1.0 - omega))
         if between > best:
             best, best_k = between, k
-    return roi & (levels > best_k)
+    return best_k
 
 
 def above_positive_median(values: np.ndarray) -> np.ndarray:
