@@ -11,12 +11,13 @@ on a shared machine is not counted as a hang). Survivors listed in
 of the score, killed + timeout over the non-equivalent mutants.
 
 Results go to results/mutation.json (every mutant, with the diff of each survivor) and
-results/mutation.md; a rerun keeps the mutants already run (`--fresh` drops
-them). A mutant is run again when its module's source changed; when only the mapped tests changed,
-killed mutants keep their outcome if every old test id is still mapped, or if the test that
-killed them still is (tests are assumed to be strengthened, not weakened), and the survivors and
-timed-out ones are run again (whether or not a new `--sample` draws them). `--budget-s` stops starting
-mutants after that many seconds, leaving the rest `pending`.
+results/mutation.md; a rerun keeps the mutants already run (`--fresh` drops them). A mutant is run
+again when its module's source changed; when only the mapped tests changed, killed mutants keep
+their outcome if every old test id is still mapped, or if the test that killed them still is (tests
+are assumed to be strengthened, not weakened), timed-out ones keep theirs if the old tests still run
+first in the same order, and the survivors and the other timed-out ones are run again (first, and
+whether or not `--sample` draws them). `--budget-s` stops starting mutants after that many seconds,
+leaving the rest `pending`.
 
 Sampling: each module's non-skipped mutants are put in one seeded random order (`--seed`, default
 `sample_seed` in config.toml, mixed with the module path), and `--sample N` runs the first N of that
@@ -233,12 +234,16 @@ def reusable(before: dict, module_sha: str, tests_sha: str, tests: list[str]) ->
         return {}
     same_tests = before.get("tests_sha256") == tests_sha and before.get("tests") == tests
     extended = set(before.get("tests", [])) <= set(tests)
+    old = before.get("tests", [])
+    appended = tests[:len(old)] == old  # the old tests still run first, in the same order
 
     def holds(m: dict) -> bool:
         if m["outcome"] == "pending":
             return False
         if same_tests:
             return True
+        if m["outcome"] == "timeout":  # it hung in the tests that still run first
+            return appended
         return m["outcome"] == "killed" and (extended or _still_mapped(m["failed_test"], tests))
 
     return {m["key"]: m for m in before.get("mutants", []) if holds(m)}

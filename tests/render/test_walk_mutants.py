@@ -152,3 +152,43 @@ def test_one_photon_at_a_time_is_followed_to_its_end():
 
     r = simulate_slab(0.0, 10.0, 0.0, 1.0, math.inf, paths=40, passes=40, max_depth=3000, seed=5)
     assert r.Rd + r.truncated == pytest.approx(1.0, abs=1e-6)
+
+
+def test_implicit_absorption_reproduces_the_mcml_thin_slab():
+    """The `implicit` absorption mode (weight × albedo at each scattering instead of an absorption
+    roll; `veinbench slab --absorption implicit`) gives MCML Table 6.1 (n = 1, μa 1, μs 9 /mm,
+    g 0.75, d 0.2 mm: Rd 0.09739, Tt 0.66096) within 0.5 % or 3 standard errors: guards
+    `ph.w *= mus / mut` against `mus * mut`, which no other test runs."""
+    from render.slab import simulate_slab
+
+    r = simulate_slab(1.0, 9.0, 0.75, 1.0, 0.2, paths=200_000, seed=21, absorption="implicit")
+    for value, stderr, reference in ((r.Rd, r.Rd_stderr, 0.09739), (r.Tt, r.Tt_stderr, 0.66096)):
+        assert abs(value - reference) <= max(0.005 * reference, 3 * stderr), r
+
+
+def test_fixed_point_sums_keep_scores_far_below_one():
+    """`Walker.run(exact_sums=True)` (the kernel estimator's tables) sums scores in units of 2⁻⁴⁰:
+    photons of weight 10⁻³ through MCML Table 6.1's slab (n = 1, μa 1, μs 9 /mm, g 0.75, d 0.2 mm)
+    still give Rd 0.09739 and Tt 0.66096 (within 0.5 % or 4 binomial standard errors), and the
+    float sums of the same walk to 10⁻⁴: guards FIXED_POINT_SCALE = 2.0 ** 40 against 2.0 * 40
+    (units of 1/80, in which every such score rounds to zero)."""
+    from render.slab import SmoothSurfaceExit
+    from render.walk import Photons, Walker
+
+    geometry = Geometry(LayerStack(bottoms_mm=(0.2,)))
+    walker = Walker(geometry, RegionOptics.for_geometry(geometry, 1.0, 9.0, 0.75, 1.0), SmoothSurfaceExit())
+    count, weight = 200_000, 1e-3
+
+    def walk(exact):
+        photons = Photons(rng=mi.PCG32(size=count, initstate=7, initseq=dr.arange(mi.UInt64, count)),
+                          p=dr.zeros(mi.Vector3f, count), d=mi.Vector3f(0, 0, -1) + dr.zeros(mi.Vector3f, count),
+                          w=dr.full(mi.Float, weight, count), region=dr.zeros(mi.UInt32, count),
+                          depth=dr.zeros(mi.UInt32, count), path_mm=dr.zeros(mi.Float, count),
+                          pid=dr.zeros(mi.UInt32, count))
+        return walker.run(photons, n_outputs=1, exact_sums=exact)
+
+    exact, floats = walk(True), walk(False)
+    for value, reference in ((exact.top[0], 0.09739), (exact.bottom[0], 0.66096)):
+        fraction = value / (count * weight)
+        assert abs(fraction - reference) <= max(0.005 * reference, 4 * math.sqrt(reference * (1 - reference) / count))
+    np.testing.assert_allclose([exact.top[0], exact.bottom[0]], [floats.top[0], floats.bottom[0]], rtol=1e-4)
