@@ -2,7 +2,8 @@
 
 The transcriptions (tests/detectors/transcriptions/, one module per paper, loops and SciPy, no code shared
 with detectors/) give the known output of each test image: a small 8-bit image of dark veins of known
-width on a gradient with seeded noise, with an ROI edge through it. Each comparison must agree on at least
+width on a gradient with seeded noise, with an ROI edge through it (paper 1's pipelines: the same limb on a
+dark background, as a raw frame). Each comparison must agree on at least
 99.95 % of the pixels (the issue's 0.05 %), and the transcription with the one-line change the case
 guards against must disagree by more, so that the test image exposes that change.
 """
