@@ -170,8 +170,12 @@ def run_leaderboard(
     tolerance_px: float = 2.0,
     n_resamples: int = 2000,
     confidence: float = 0.95,
+    dataset: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Score every detector of ``methods`` (name -> callable) on ``samples`` and rank them.
+
+    ``dataset_hash`` pins the data (:func:`check_against` compares it); ``dataset`` is recorded
+    beside it (e.g. the set's name, split and the hash of its rendered bytes).
 
     ``samples`` are :class:`Sample` or objects with its fields (:func:`as_sample`). Each frame must finish within ``timeout_s_per_frame`` seconds (wall clock, measured in the
     method's worker), or the method is recorded as failed. Bootstrap intervals use ``seed``. When
@@ -196,6 +200,7 @@ def run_leaderboard(
     board = {
         "schema_version": SCHEMA_VERSION,
         "dataset_hash": dataset_hash,
+        "dataset": dict(dataset or {}),
         "code_version": code_version(),
         "n_images": len(samples),
         "settings": {
@@ -536,6 +541,9 @@ def _strata(
             groups["bmi"][bin_label(float(meta["bmi"]), strata.bmi_edges, "bmi")].append(record)
         if "band_nm" in meta:
             groups["band_nm"][str(meta["band_nm"])].append(record)
+        for key in ("site", "camera_kind"):
+            if key in meta:
+                groups[key][str(meta[key])].append(record)
         depth = _image_vein_depth_mm(sample)
         if depth is not None:
             groups["image_vein_depth_mm"][bin_label(depth, strata.vein_depth_edges_mm, "depth_mm")].append(record)

@@ -30,6 +30,9 @@ _TITLES = {
     "fitzpatrick": "Fitzpatrick skin type",
     "bmi": "BMI class (kg m$^{-2}$)",
     "band_nm": "LED band (nm)",
+    "site": "imaging site",
+    "camera_kind": "camera",
+    "vein_diameter_mm": "vein diameter (mm)",
 }
 _METRIC_NAMES = {"f1": "F1 (Dice)", "vein_recall": "per-vein recall"}
 
@@ -39,6 +42,7 @@ FIGURES: dict[str, tuple[tuple[str, str], ...]] = {
     "leaderboard_fitzpatrick.png": (("fitzpatrick", "f1"),),
     "leaderboard_bmi.png": (("bmi", "f1"),),
     "leaderboard_band.png": (("band_nm", "f1"),),
+    "leaderboard_site.png": (("site", "f1"), ("camera_kind", "f1"), ("vein_diameter_mm", "vein_recall")),
 }
 
 

@@ -159,11 +159,17 @@ def _seeds(seed: int, n_cameras: int) -> tuple[list[np.random.SeedSequence], np.
 
 
 def capture(scene: Scene, seed: int, spp: int | None = None, cameras: list[str] | None = None, progress: bool = False,
-            n_control_points: int = 10, estimator: str | None = None) -> SceneCapture:
+            n_control_points: int = 10, estimator: str | None = None,
+            auto_exposure: float | None = None) -> SceneCapture:
     """Render and expose every camera of `scene` (or the named subset) by the named image estimator
     (default: the scene's, `render.estimators.estimator_name`) with `spp` samples per pixel
     (default: the scene's `render.spp` for the reference walk, `render.kernel.sub_samples` sub-pixel
-    samples for the kernel); see the module docstring."""
+    samples for the kernel); see the module docstring.
+
+    `auto_exposure` (a fraction of the full well, (0, 1]): each SWIR/NIR camera of `scene.cameras`
+    meters its rendered radiance (`Sensor.metered_exposure_s`: the brightest 1 % of its skin pixels
+    at that fraction) and exposes at that time instead of its `exposure_s`; the returned scene
+    records the exposures used, so capturing it again without `auto_exposure` gives the same frames."""
     start = time.perf_counter()
     every = scene.all_cameras()
     names = [c.name for c in every]
@@ -171,16 +177,23 @@ def capture(scene: Scene, seed: int, spp: int | None = None, cameras: list[str] 
     unknown = [n for n in wanted if n not in names]
     if unknown or not wanted:
         raise ValueError(f"cameras: unknown or no camera names {unknown or wanted}; the scene has {names}")
+    if auto_exposure is not None and not 0.0 < auto_exposure <= 1.0:
+        raise ValueError(f"auto_exposure: must be a fraction of the full well in (0, 1], got {auto_exposure}")
     render_seeds, point_seed, noise_seeds = _seeds(seed, len(every))
     n_bands = len(scene.render.bands_nm)
-    results, interactions = {}, 0
+    metered = {camera.name: i for i, camera in enumerate(scene.cameras)} if auto_exposure is not None else {}
+    results, interactions, exposures = {}, 0, {}
     for index, camera in enumerate(every):
         if camera.name not in wanted:
             continue
         result = _capture_camera(scene, camera, n_bands, render_seeds[index], np.random.default_rng(noise_seeds[index]),
-                                 spp, progress, estimator)
+                                 spp, progress, estimator, auto_exposure if camera.name in metered else None)
         interactions += result.stats["interactions"]
         results[camera.name] = result
+        if camera.name in metered and "exposure_s" in result.stats:
+            exposures[f"cameras[{metered[camera.name]}].exposure_s"] = result.stats["exposure_s"]
+    if exposures:
+        scene = scene.with_overrides(paths=exposures)
     points = control_points(scene, {name: r.truth for name, r in results.items()}, n_control_points, point_seed)
     first = next(iter(results.values())).stats
     stats = {"seconds": time.perf_counter() - start, "estimator": first["estimator"], "spp": first["spp"],
@@ -189,7 +202,8 @@ def capture(scene: Scene, seed: int, spp: int | None = None, cameras: list[str] 
 
 
 def _capture_camera(scene: Scene, camera: Camera, n_bands: int, render_seed: np.random.SeedSequence,
-                    rng: np.random.Generator, spp: int | None, progress: bool, estimator: str) -> CameraCapture:
+                    rng: np.random.Generator, spp: int | None, progress: bool, estimator: str,
+                    auto_exposure: float | None = None) -> CameraCapture:
     sensor = camera_sensor(scene, camera)
     tof = isinstance(sensor, TofCamera)
     if tof:
@@ -201,6 +215,7 @@ def _capture_camera(scene: Scene, camera: Camera, n_bands: int, render_seed: np.
         sensor.emva.check_exposure(camera.exposure_s, sensor.emva.gain_min)
         spectrum = scene_led_spectrum(scene)
         renderer = camera_renderer(scene, camera, estimator)
+    truth = camera_truth(scene, camera)
     bands = quadrature_bands(spectrum, sensor.filter, sensor.emva.qe, n_bands)
     weights = band_weights(bands, spectrum, sensor.filter, sensor.emva.qe)
     check_response(bands, weights, sensor, camera.name)
@@ -215,10 +230,15 @@ def _capture_camera(scene: Scene, camera: Camera, n_bands: int, render_seed: np.
         tof_frame = sensor.measure(dc, re, im_, bands, register, rng)
         frame, electrons = tof_frame.amplitude_u16, None
     else:
-        exposure = sensor.expose(dc, bands, spectrum, camera.exposure_s, sensor.emva.gain_min, rng)
+        exposure_s = camera.exposure_s
+        if auto_exposure is not None:
+            exposure_s = sensor.metered_exposure_s(dc, bands, spectrum, truth.roi, auto_exposure)
+        exposure = sensor.expose(dc, bands, spectrum, exposure_s, sensor.emva.gain_min, rng)
         tof_frame, frame, electrons = None, exposure.dn, exposure.electrons_mean
     stats = {"seconds": sum(im.stats["seconds"] for im in images), "estimator": images[0].stats["estimator"],
              "spp": images[0].stats["spp"], "interactions": sum(im.stats["interactions"] for im in images),
              "bands": [im.stats for im in images]}
+    if not tof:
+        stats["exposure_s"] = exposure_s
     return CameraCapture(camera.name, camera.kind, frame, radiance, electrons, bands, weights, tof_frame,
-                         camera_truth(scene, camera), calibration(camera), stats)
+                         truth, calibration(camera), stats)

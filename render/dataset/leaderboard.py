@@ -21,7 +21,7 @@ class Frame:
     ``image``: frame / (2**bit_depth - 1) in [0, 1]; ``truth_mask``/``roi``: bool HxW;
     ``truth_centreline``: union of the vein centrelines or None; ``vein_id_mask``: int HxW, 0 = no vein;
     ``veins``: per vein id ``{"depth_mm", "diameter_mm"}``; ``meta``: fitzpatrick, bmi, band_nm,
-    sample, camera, seed.
+    site (region), camera_kind, sample, camera, seed.
     """
 
     id: str
@@ -65,7 +65,7 @@ def _veins(sample, view) -> dict[int, dict[str, float]]:
 def to_frames(dataset, camera: str | None = None) -> list[Frame]:
     """One :class:`Frame` per dataset sample: image = frame / (2**bit_depth - 1), truth_mask = vein_id > 0,
     roi, the union of the vein centrelines, vein ids with per-vein depth/diameter, and meta
-    (fitzpatrick, bmi, band_nm = LED peak, sample, camera, seed). `camera` defaults to the first
+    (fitzpatrick, bmi, band_nm = LED peak, site region, camera kind, sample, camera, seed). `camera` defaults to the first
     non-TOF camera of each sample."""
     samples = []
     for sample in dataset:
@@ -81,6 +81,7 @@ def to_frames(dataset, camera: str | None = None) -> list[Frame]:
             truth_centreline=np.logical_or.reduce(lines) if lines else None, vein_id_mask=ids,
             veins=_veins(sample, view),
             meta={"fitzpatrick": demographics["fitzpatrick"], "bmi": demographics["bmi"], "band_nm": _band_nm(sample),
+                  "site": sample.info["scene"]["site"]["region"], "camera_kind": view.kind,
                   "sample": sample.id, "camera": name, "seed": sample.seed},
         ))
     return samples

@@ -31,6 +31,8 @@ class SampleTask:
     scene: dict[str, Any]
     vary: tuple[Vary, ...]
     generator: dict[str, str]
+    #: Metered exposure (fraction of the full well, `render.capture.capture`), or the scene's.
+    auto_exposure: float | None = None
 
 
 @dataclass(frozen=True)
@@ -82,7 +84,7 @@ def render_sample(task: SampleTask) -> SampleResult:
     record = dict(id=task.id, index=task.index, seed=task.seed, parameters=parameters, attempts=attempts)
     if scene is None:
         return SampleResult(Record(**record, status="skipped", reason=reason), {})
-    result = capture(scene, task.seed)
+    result = capture(scene, task.seed, auto_exposure=task.auto_exposure)
     files = sample_files(result, sample_id=task.id, index=task.index, parameters=parameters, attempts=attempts,
                          bit_depths=_bit_depths(scene), generator=task.generator)
     info = {"render_s": time.perf_counter() - start, "code_version": result.stats["code_version"],

@@ -89,3 +89,29 @@ class Sensor(BaseModel):
             "saturated_fraction": float(np.mean(saturated)),
         }
         return Frame(dn=dn, electrons_mean=mean, metadata=metadata)
+
+    def metered_exposure_s(
+        self,
+        radiance_bands: np.ndarray,
+        bands_nm: np.ndarray,
+        illuminant: LedSpectrum,
+        roi: np.ndarray,
+        full_well_fraction: float,
+        percentile: float = 99.0,
+    ) -> float:
+        """The exposure (s) at which the `percentile` of the noise-free photo-electrons inside `roi`
+        (bool H×W) reaches `full_well_fraction` of the full well, clipped to the sensor's exposure
+        range: a camera's auto-exposure metering the skin."""
+        if not 0.0 < full_well_fraction <= 1.0:
+            raise ValueError(f"full_well_fraction must be in (0, 1], got {full_well_fraction}")
+        if not np.any(roi):
+            raise ValueError("roi: the metering needs at least one skin pixel")
+        bands = np.atleast_1d(np.asarray(bands_nm, dtype=float))
+        radiance = as_band_stack(radiance_bands, bands.size)
+        weights = band_weights(bands, illuminant, self.filter, self.emva.qe)
+        per_second = photoelectrons(radiance, weights, self.optics, 1.0, falloff_map(self.camera, self.optics))
+        bright = float(np.percentile(per_second[roi], percentile))
+        if not bright > 0.0:
+            return self.emva.exposure_max_s
+        exposure = full_well_fraction * self.emva.full_well_e / bright
+        return float(np.clip(exposure, self.emva.exposure_min_s, self.emva.exposure_max_s))

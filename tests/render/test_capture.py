@@ -195,3 +195,28 @@ def test_a_band_the_sensor_does_not_see_is_refused_naming_band_and_range(peak_nm
     with pytest.raises(ValueError, match=rf"bands_nm: camera 'nir' .* at \[{peak_nm}\] nm; "
                                          r"its QE curve covers \[400, 1150\] nm"):
         capture(scene, seed=0)
+
+
+def test_auto_exposure_meters_the_brightest_skin_and_is_recorded(two_cameras):
+    """`auto_exposure=f`: each camera's noise-free electrons reach f of the full well at the 99th
+    percentile of its skin pixels (the camera equation is linear in time, so this is exact unless
+    the sensor's exposure range clips it), the returned scene records the metered times, and
+    capturing that scene without metering gives the same frames (the metering draws no noise).
+    Guards against metering on the whole frame, a wrong percentile or an unrecorded exposure."""
+    scene, plain = two_cameras
+    metered = capture(scene, seed=21, auto_exposure=0.5)
+    for index, camera in enumerate(scene.cameras):
+        c = metered.cameras[camera.name]
+        full_well = camera_sensor(scene, camera).emva.full_well_e
+        p99 = np.percentile(c.electrons_mean[c.truth.roi], 99.0)
+        assert p99 == pytest.approx(0.5 * full_well, rel=1e-6)
+        recorded = metered.scene.cameras[index].exposure_s
+        assert recorded == pytest.approx(camera.exposure_s * 0.5 * full_well
+                                         / np.percentile(plain.cameras[camera.name].electrons_mean[c.truth.roi], 99.0),
+                                         rel=1e-6)
+        assert c.stats["exposure_s"] == recorded
+    again = capture(metered.scene, seed=21)
+    for name, c in metered.cameras.items():
+        np.testing.assert_array_equal(again.cameras[name].frame, c.frame)
+    with pytest.raises(ValueError, match=r"auto_exposure: must be a fraction of the full well in \(0, 1\]"):
+        capture(scene, seed=21, auto_exposure=1.5)
