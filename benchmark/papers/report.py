@@ -6,6 +6,8 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from render.io import write_text
 
 from .paper2_tables import PAPER2_REFERENCE, group_labels
@@ -221,6 +223,45 @@ def _shadow_rows(records: list[dict[str, Any]]) -> list[str]:
     return lines
 
 
+def _beyond_chance(summary: dict, band: str) -> str:
+    """Which outcomes the chain reaches more often on the frames than on the vein-free twins."""
+    outcomes = summary["outcomes"][band]
+    labels = {"at_least_1": "≥ 1", "at_least_2": "≥ 2", "all_3": "all 3"}
+    above = [f"{labels[k]} veins {100 * outcomes['detected_mm'][k]:.1f} % vs {100 * outcomes['chance_mm'][k]:.1f} %"
+             for k in labels if outcomes["detected_mm"][k] > outcomes["chance_mm"][k] + 0.5 / outcomes["detected_mm"]["n"]]
+    return ("beats its chance level only at " + "; ".join(above)) if above else "equals its chance level on every outcome"
+
+
+def _electron_range(subjects: list[dict]) -> str:
+    medians = [np.median([s["bands"]["940"]["skin_electrons"] for s in subjects if s["fitzpatrick"] == f])
+               for f in sorted({s["fitzpatrick"] for s in subjects})]
+    return f"{min(medians):,.0f}–{max(medians):,.0f}"
+
+
+def _paper2_why(summary: dict, subjects: list[dict]) -> list[str]:
+    """The explanation under paper 2's tables, its comparisons with chance measured from `summary`."""
+    return [
+        f"Why: read the chain's rates against its chance level (the same chain and scoring on the vein-free twin "
+        f"frame). At 470 nm the chain {_beyond_chance(summary, '470')}: blood and melanin absorb strongly and "
+        "scattering is high, so light returns from the first ~0.5 mm, the rendered shadow of a vein 3 mm or deeper is "
+        "~0 (table above) and the known-location observer finds nothing; what the chain reports there is sensor "
+        "noise and shading that its skeleton happens to cover. The chance level is high because the scoring "
+        "is lenient: one 1 cm step whose samples lie half within 3 mm of any skeleton branch counts a vein, and the "
+        "chain's skeleton covers much of the skin (it segments noise ridges as well as veins), so "
+        "'≥ 1 vein' says nothing about veins here, and the paper's 98 % (a phlebotomist's check) cannot be compared "
+        f"with it. At 940 nm the chain {_beyond_chance(summary, '940')}; the shadow falls by about half per "
+        "millimetre of depth and depth grows with BMI in our population, so γ falls with BMI as in the paper. "
+        "Melanin absorbs little at 940 nm and sits in a 75 µm epidermis crossed by all light alike, so it scales the "
+        "image more than the vein contrast, and the auto-exposure restores the photon budget (median skin signal "
+        f"{_electron_range(subjects)} e⁻ per pixel across the six types at 940 nm), so our model has no strong "
+        "skin-type mechanism: its 940 nm coefficient above is small and should be read with its p value (the paper "
+        "does not say what caused its own). Our shadows are weaker than the device's veins "
+        "appear (the model's dermis and fat scatter and absorb more between the vein and the camera, or the "
+        "subjects' veins were shallower and wider, e.g. under a tourniquet), which is why 'all 3 veins' stays below "
+        "the paper's 80 %.",
+    ]
+
+
 def _population_facts(records: list[dict[str, Any]], summary: dict[str, Any], rule: dict[str, Any],
                       max_exposure_s: float) -> list[str]:
     """Numbers the explanation rests on: the photon-budget term, BMI by skin-type group, and the
@@ -413,22 +454,7 @@ def readme(path: str | Path, paper1: dict[str, Any], paper2: dict[str, Any], con
         "",
         *_population_facts(paper2["subjects"], summary, rule, s2["max_exposure_s"]),
         "",
-        "Why: at 470 nm blood and melanin absorb strongly and scattering is high, so light returns from the first "
-        "~0.5 mm and the rendered shadow of a vein 3 mm or deeper is ~0 (table above): nothing is detected "
-        "whatever the subject, which is the paper's NIR-over-visible finding taken to its limit. At 940 nm the shadow "
-        "falls by about half per millimetre of depth, and depth grows with BMI in our population, so detection and γ "
-        "fall with BMI as in the paper. Skin type does not matter in our model: melanin absorbs little at 940 nm, it "
-        "sits in a 75 µm epidermis crossed by all light alike (so it scales the image, not the vein contrast), and the "
-        "auto-exposure restores the photon budget; the differences between skin-type groups in the table follow "
-        "their mean BMI (above), and the paper's skin-type effect at NIR must come from something we do not model "
-        "(darker skin needing a gain the device lacked, or anatomical differences). Detection is all or nothing per "
-        "vein (a vein keeps its depth along its length and the photon budget never limits), so γ takes few values. "
-        "The median cubital vein is found most often, as in the paper, being the widest (3 mm); the cephalic and "
-        "basilic veins come close to each other (the thinner basilic can sit shallower in the same fat). "
-        "Our absolute rates are "
-        "below the paper's because our shadows are weak (the model's dermis and fat scatter and absorb more between "
-        "the vein and the camera than the veins the device saw, or the subjects' veins were shallower and wider, "
-        "e.g. under a tourniquet) and because the rule needs the whole threshold contrast.",
+        *_paper2_why(summary, paper2["subjects"]),
         "",
         "Figures: `paper2_detection.png` (fractions), `paper2_trends.png` (γ vs BMI and type), `paper2_groups.png` "
         "(fractions by BMI and type group), `paper2_shadows.png` (rendered shadow vs depth), `paper2_threshold.png` "
