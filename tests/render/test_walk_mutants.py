@@ -192,3 +192,40 @@ def test_fixed_point_sums_keep_scores_far_below_one():
         fraction = value / (count * weight)
         assert abs(fraction - reference) <= max(0.005 * reference, 4 * math.sqrt(reference * (1 - reference) / count))
     np.testing.assert_allclose([exact.top[0], exact.bottom[0]], [floats.top[0], floats.bottom[0]], rtol=1e-4)
+
+
+def test_every_path_stopped_at_its_first_scattering_counts_one_interaction():
+    """Non-absorbing, index-matched half-space lit at normal incidence with max_depth 1: every path
+    scatters exactly once and stops, so the walk reports one interaction per path: guards the
+    interaction counter's start `interactions = 0` (against -1 per walk)."""
+    from render.slab import simulate_slab
+
+    r = simulate_slab(0.0, 1.0, 0.0, 1.0, math.inf, paths=20_000, passes=2, max_depth=1, seed=3)
+    assert r.interactions == 20_000
+
+
+def test_the_phasor_of_single_scattered_light_has_the_exponential_path_law():
+    """Non-absorbing, isotropic, index-matched half-space (μs 1 /mm) lit at normal incidence, walked
+    up to its second scattering (max_depth 2): a path scattering at depth z into cosine μ escapes
+    with probability e^(−z/μ) after L = z (1 + 1/μ), so given escape L is exponential with mean 1/μt
+    and the phasor is Rd · μt / (μt − ik), Rd = (1 − ln 2)/2. At k = μt (f = c/2π per mm) the phasor
+    over the radiance is (1 + i)/2 (within 4 standard errors of the escapes' cos and sin): guards
+    the walk's phase `k_mod * (path + extra)` (against `/`, which only the TOF renders saw)."""
+    from render.slab import SmoothSurfaceExit
+    from render.walk import Photons, Walker
+
+    geometry = Geometry(LayerStack(bottoms_mm=(math.inf,)))
+    walker = Walker(geometry, RegionOptics.for_geometry(geometry, 0.0, 1.0, 0.0, 1.0), SmoothSurfaceExit(),
+                    max_depth=2, f_mod_hz=C_MM_PER_S / (2 * math.pi))  # k = 1 rad/mm = μt
+    count = 200_000
+    photons = Photons(rng=mi.PCG32(size=count, initstate=9, initseq=dr.arange(mi.UInt64, count)),
+                      p=dr.zeros(mi.Vector3f, count), d=mi.Vector3f(0, 0, -1) + dr.zeros(mi.Vector3f, count),
+                      w=dr.full(mi.Float, 1.0, count), region=dr.zeros(mi.UInt32, count),
+                      depth=dr.zeros(mi.UInt32, count), path_mm=dr.zeros(mi.Float, count),
+                      pid=dr.zeros(mi.UInt32, count))
+    t = walker.run(photons, n_outputs=1)
+    escaped = t.top[0]
+    assert escaped / count == pytest.approx((1 - math.log(2)) / 2, abs=4 * math.sqrt(0.16 * 0.84 / count))
+    # cos and sin of an exponential phase with mean 1 rad: E cos² = (1 + 1/5)/2, so variances 0.35 and 0.15
+    assert t.top_re[0] / escaped == pytest.approx(0.5, abs=4 * math.sqrt(0.35 / escaped))
+    assert t.top_im[0] / escaped == pytest.approx(0.5, abs=4 * math.sqrt(0.15 / escaped))
