@@ -16,7 +16,7 @@ equally often, in a seeded order); BMI is a Latin hypercube over 18–40 kg m⁻
 diameter (1.5–4.5 mm) and top depth (from just below the dermis to 6 mm) are Latin-hypercube
 quantiles of the range that fits the frame's subcutaneous fat (so thin subjects get shallower and
 smaller veins, as a vein must lie inside the fat; the shallowest top is the skin's thickness,
-1.4–2.3 mm by site, since a 1.5 mm vein cannot fit in a 1–2 mm dermis).
+1.1–2.2 mm by site, since a 1.5 mm vein cannot fit in a 1–2 mm dermis).
 
 The splits have their own master seeds, so no scene is shared; learned methods see only `train`.
 The scenes are pure functions of the split's seed (NumPy's PCG64 and float arithmetic rounded to
