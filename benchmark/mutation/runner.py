@@ -17,7 +17,7 @@ their outcome if every old test id is still mapped, or if the test that killed t
 are assumed to be strengthened, not weakened), timed-out ones keep theirs if the old tests still run
 first in the same order, and the survivors and the other timed-out ones are run again (first, and
 whether or not `--sample` draws them). `--budget-s` stops starting mutants after that many seconds,
-leaving the rest `pending`.
+leaving the rest `pending` (a re-run it cuts off keeps its earlier outcome).
 
 Sampling: each module's non-skipped mutants are put in one seeded random order (`--seed`, default
 `sample_seed` in config.toml, mixed with the module path), and `--sample N` runs the first N of that
@@ -517,5 +517,11 @@ def main(argv: list[str] | None = None) -> int:
                     m = f.result()
                     print(f"  {m.outcome:9s} {m.line:4d} {m.operator.split('/')[-1]} #{m.occurrence} {m.seconds:.0f} s",
                           flush=True)
+            earlier = {m["key"]: m for m in before.get("mutants", [])}
+            for m in rerun:  # over the budget: the earlier outcome (a survivor stays one) rather than a gap
+                if m.outcome == "pending":
+                    prev = earlier[m.key]
+                    m.outcome, m.diff, m.seconds, m.failed_test = (_raw(prev["outcome"]), prev["diff"], prev["seconds"],
+                                                                   prev["failed_test"])
             record()
     return 0
