@@ -140,6 +140,15 @@ def _write(report: dict, out_dir: Path) -> None:
              f"Worst over the frames: radiance {worst['max_radiance_rel_diff']:.1e} relative, "
              f"frames {worst['max_dn_diff']} DN on at most {100 * worst['pixels_differing']:.3f} % of the pixels, "
              f"detector F1 {worst['f1_diff']:.4f} (methods {', '.join(METHODS)}).", "",
+             "Why so many pixels differ while the radiance agrees to the render noise (~0.3 %): the sensor's shot "
+             "noise is drawn with NumPy's Poisson sampler, a rejection method, so a last-bit change of a pixel's "
+             "expected electrons can change how many random numbers it consumes, and from there on the frame is "
+             "another noise realisation with the same statistics (the first pixels, before the first such change, "
+             "stay identical). The radiance itself differs in the last bits, and by up to ~0.2 % where one photon's "
+             "Russian-roulette or boundary decision flips and its path continues on other random numbers. Both "
+             "are below the sensor noise; the detectors' F1 moves by at most the amount above per frame, so a "
+             "300-frame mean moves far less than `bench check`'s tolerance (max(0.01, the interval half-width)).",
+             "",
              "| sample | max radiance rel. diff | max DN diff | pixels differing | max F1 diff |",
              "|---|---:|---:|---:|---:|"]
     for row in report["rows"]:
