@@ -264,8 +264,13 @@ class CameraRenderer:
 
 def pass_count(spp: int, pixels: int) -> int:
     """Number of equal passes for `spp` samples per pixel: at least two (for the standard error),
-    few enough samples per pass to stay within `LANES_PER_PASS` lanes, and dividing `spp`."""
+    few enough samples per pass to stay within `LANES_PER_PASS` lanes, and dividing `spp`. A frame
+    so large that one sample per pixel exceeds the budget gets `spp` passes of one sample each."""
+    if spp < 2:
+        raise ValueError(f"spp: must be >= 2 (two passes give the standard error), got {spp}")
     passes = max(2, math.ceil(spp * pixels / LANES_PER_PASS))
+    if passes >= spp:
+        return spp
     while spp % passes:
         passes += 1
     return passes

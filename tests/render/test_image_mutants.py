@@ -247,3 +247,12 @@ def test_the_pass_count_is_the_fewest_equal_passes_within_the_lane_budget():
         for pixels in (1, 640 * 512, 752 * 480, 1_000_000, 2_000_000):
             if math.ceil(spp * pixels / LANES_PER_PASS) <= spp:  # a pass can hold one sample per pixel
                 assert pass_count(spp, pixels) == fewest(spp, pixels), (spp, pixels)
+
+
+def test_a_frame_larger_than_the_lane_budget_gets_one_sample_per_pass():
+    """More pixels than `LANES_PER_PASS` at low spp (e.g. 2 spp on a 3 MP frame): `spp` passes of one
+    sample each, instead of searching forever for a divisor of spp above spp (the bug this guards)."""
+    assert pass_count(2, 3_000_000) == 2
+    assert pass_count(6, 2 * LANES_PER_PASS) == 6
+    with pytest.raises(ValueError, match="spp: must be >= 2"):
+        pass_count(1, 100)
