@@ -19,7 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from functools import lru_cache
 from importlib.metadata import entry_points
-from typing import Annotated, Any, get_args, get_origin
+from typing import Annotated, Any, Literal, get_args, get_origin
 
 import annotated_types
 import numpy as np
@@ -235,6 +235,8 @@ def _type_name(annotation: Any) -> tuple[str, list[str]]:
         base, *extra = get_args(annotation)
         name, bounds = _type_name(base)
         return name, bounds + _bounds(extra)
+    if get_origin(annotation) is Literal:
+        return "one of " + ", ".join(repr(v) for v in get_args(annotation)), []
     if get_origin(annotation) is tuple:
         name, bounds = _type_name(get_args(annotation)[0])
         return f"tuple of {name}" + (f" each {' and '.join(bounds)}" if bounds else ""), []

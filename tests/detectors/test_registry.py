@@ -166,3 +166,11 @@ def test_broken_plugin_is_reported_but_does_not_break_the_others(fake_plugins):
     with pytest.raises(ValueError, match=r"plugin 'missing' \(no_such_module_for_veinbench:METHOD\) failed to load"):
         detectors.get("missing")
     assert detectors.get("kmeans").method.summary != "fake"  # the built-in kept its name
+
+
+def test_describe_lists_the_choices_of_a_literal_parameter():
+    """`describe` names a Literal parameter's allowed values (it printed only 'Literal' before)."""
+    from detectors.registry import describe
+
+    line = next(line for line in describe("wide_line_detector").splitlines() if line.strip().startswith("mode:"))
+    assert "one of 'scaled', 'reference'" in line and "(default 'scaled')" in line
