@@ -84,6 +84,7 @@ def compare(dataset_dir: str, frames: int, width: int, out_dir: Path) -> dict:
     """Re-render the first `frames` samples at `width` lanes and compare them with the set."""
     import detectors
     from render.dataset import open_dataset
+    from render.dataset.leaderboard import to_frames
 
     dataset = open_dataset(dataset_dir)
     samples = [sample for _, sample in zip(range(frames), dataset)]
@@ -92,7 +93,7 @@ def compare(dataset_dir: str, frames: int, width: int, out_dir: Path) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         _child(scenes, seeds, width, Path(tmp))
         rerendered = [dict(np.load(Path(tmp) / f"{k}.npz")) for k in range(len(samples))]
-    frames_out = dataset.to_leaderboard_samples()[:len(samples)]
+    frames_out = to_frames(samples)  # only the re-rendered ones, not the whole set
     rows = []
     for sample, frame, new in zip(samples, frames_out, rerendered):
         view = sample.cameras[frame.meta["camera"]]

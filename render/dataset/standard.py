@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -54,8 +53,9 @@ AUTO_EXPOSURE = 0.6
 #: Limb radius range (mm) per curved site (ASSUMPTION: adult wrist, forearm and elbow circumferences
 #: of ~16-19, 22-28 and 24-30 cm as circles).
 LIMB_RADIUS_MM = {"wrist_anterior": (25.0, 30.0), "forearm_anterior": (35.0, 45.0), "antecubital_fossa": (38.0, 48.0)}
-#: Kernel estimator budgets of every frame (render noise ~0.3 % per pixel at 250k kernel photons, at or below
-#: the GoldEye's shot noise at 60 % of its full well and a third of the Firefly's).
+#: Kernel estimator budgets of every frame: an eighth of the defaults' photons, so by 1/sqrt(N) about 2.8 x
+#: their measured ~0.1 % per-pixel render noise (~0.3 %, not measured on these frames), at the GoldEye's
+#: shot noise at 60 % of its full well and a third of the Firefly's.
 KERNEL = {"kernel_photons": 250_000, "profile_photons_per_bin": 2_000, "batches": 4, "depth_step_mm": 0.5}
 #: Scene draws per frame before the split is refused (a network whose tubes cross without a junction).
 MAX_DRAWS = 50
@@ -66,9 +66,12 @@ class StandardSet:
     """One split of bench-standard: its name, frame count, master seed and scenes."""
 
     split: str
-    samples: int
     seed: int
     scenes: tuple[Scene, ...]
+
+    @property
+    def samples(self) -> int:
+        return len(self.scenes)
 
     @property
     def name(self) -> str:
@@ -86,9 +89,10 @@ def _latin(rng: np.random.Generator, n: int) -> np.ndarray:
     return (rng.permutation(n) + rng.uniform(0.0, 1.0, n)) / n
 
 
-def _quantile_pairs(rng: np.random.Generator, n: int) -> Iterator[tuple[float, float]]:
+def _quantile_pairs(rng: np.random.Generator, n: int) -> list[tuple[float, float]]:
+    """`n` (diameter, depth) quantile pairs, each coordinate its own Latin hypercube."""
     diameters, depths = _latin(rng, n), _latin(rng, n)
-    return iter(zip(diameters.tolist(), depths.tolist()))
+    return list(zip(diameters.tolist(), depths.tolist()))
 
 
 def _site(region: str, rng: np.random.Generator) -> dict:
@@ -164,7 +168,7 @@ def standard_scenes(split: str) -> StandardSet:
     fitzpatricks = _balanced(rng, (1, 2, 3, 4, 5, 6), n)
     bands = _balanced(rng, BANDS_NM, n)
     bmis = BMI_RANGE[0] + _latin(rng, n) * (BMI_RANGE[1] - BMI_RANGE[0])
-    pairs = list(_quantile_pairs(rng, 4 * n))
+    pairs = _quantile_pairs(rng, 4 * n)
     frame_seeds = rng.integers(0, 2**62, n)
     nir_940 = iter(_balanced(rng, (True, False), sum(band == 940.0 for band in bands)))
     scenes = []
@@ -172,7 +176,7 @@ def standard_scenes(split: str) -> StandardSet:
         camera = "nir" if bands[i] == 850.0 or (bands[i] == 940.0 and next(nir_940)) else "swir"
         scenes.append(_frame(i, np.random.default_rng(int(frame_seeds[i])), regions[i], fitzpatricks[i],
                              float(bmis[i]), bands[i], camera, pairs[4 * i:4 * i + 4]))
-    return StandardSet(split, n, seed, tuple(scenes))
+    return StandardSet(split, seed, tuple(scenes))
 
 
 def recipe_sha256(standard: StandardSet) -> str:
