@@ -141,13 +141,16 @@ class Geometry:
         return out
 
     def _plane_distance(self, p, d, depth_mm):
-        """Ray distance to the plane z = -depth (inf when parallel or behind)."""
+        """Ray distance to the plane z = -depth that the ray heads out through: inf when parallel,
+        0 when rounding left the ray's origin just past it."""
         t = (-depth_mm - p.z) / d.z
-        return dr.select((t > 0) & (d.z != 0), t, dr.inf)
+        return dr.select(d.z != 0, dr.maximum(t, 0.0), dr.inf)
 
     def _cylinder_exit_entry(self, p, d, r):
         """Distances to leave (going outwards) and to enter (coming inwards) the cylinder of
-        radius r about the y axis at z = -R. Returns (t_far_root, t_near_root) with inf when absent."""
+        radius r about the y axis at z = -R: (t_far_root, t_near_root), inf when absent, 0 when
+        rounding left the ray's origin just past the surface it crosses (outside going outwards,
+        inside going inwards)."""
         ox, oz = p.x, p.z + self._radius
         a = d.x * d.x + d.z * d.z
         b = ox * d.x + oz * d.z
@@ -157,8 +160,8 @@ class Geometry:
         valid = (disc >= 0) & (a > 0)
         t1 = (-b - sq) / a
         t2 = (-b + sq) / a
-        far = dr.select(valid & (t2 > 0), t2, dr.inf)
-        near = dr.select(valid & (t1 > 0), t1, dr.inf)
+        far = dr.select(valid, dr.maximum(t2, 0.0), dr.inf)
+        near = dr.select(valid & (b < 0), dr.maximum(t1, 0.0), dr.inf)
         return far, near
 
     def layer_boundaries(self, p, d, layer):
@@ -246,9 +249,7 @@ class Geometry:
         far = p + d * reach
         seg_lo = dr.minimum(p, far)
         seg_hi = dr.maximum(p, far)
-        big = 3.0e38
-        t0 = [mi.Float(big) for _ in self._capsules]
-        t1 = [mi.Float(-big) for _ in self._capsules]
+        t0, t1 = [None] * len(self._capsules), [None] * len(self._capsules)  # set group by group
         for v, lo, hi, members in self._groups:
             tube_layer = self.stack.veins[v].layer
             relevant = dr.select(in_vein, vein == v, layer == tube_layer)

@@ -206,3 +206,76 @@ def test_a_thin_inner_core_of_a_cylinder_stack_is_still_a_boundary():
     found = np.isfinite(t_ref)
     agree = np.where(found, (np.abs(t - t_ref) < 2e-3) & (nxt == beyond_ref), t > REACH - 1e-3)
     assert agree.mean() > 0.99
+
+
+def _ray_cylinder_roots(p: np.ndarray, d: np.ndarray, radius_mm: float, r: float):
+    """Both roots (float64) of the ray p + t d on the cylinder of radius r about the limb axis."""
+    ox, oz = p[:, 0], p[:, 2] + radius_mm
+    a = d[:, 0] ** 2 + d[:, 2] ** 2
+    b = ox * d[:, 0] + oz * d[:, 2]
+    sq = np.sqrt(np.maximum(b * b - a * (ox * ox + oz * oz - r * r), 0.0))
+    return (-b - sq) / a, (-b + sq) / a
+
+
+@pytest.mark.parametrize("kind", ["planar", "cylinder"])
+def test_a_photon_that_rounding_left_just_past_its_layer_boundary_crosses_it_at_once(kind):
+    """After a crossing the walk's position p + t d lies within an ulp of the boundary, on either
+    side. A photon still labelled with its layer but just past (or exactly on) the boundary it is
+    heading out through must cross it now (t = 0, into the region beyond), not fly on through the
+    next layer with this one's optics; heading back into its layer it must meet the layer's other
+    boundary where geometry puts it. Guards `_plane_distance`'s `t > 0` (a photon exactly on its
+    layer's top plane flew on: it crossed nothing) and the cylinder roots' `t2 > 0`, `t1 > 0`
+    (a photon a rounding error outside its layer's outer cylinder flew on outwards)."""
+    radius = RADIUS if kind == "cylinder" else 0.0
+    stack = LayerStack(BOTTOMS, kind=kind, radius_mm=radius if kind == "cylinder" else None)
+    depths = (0.0, *BOTTOMS)
+    rng = np.random.default_rng(3)
+    count = 600
+    for layer in range(stack.n_layers):
+        for side, past in (("top", 1.0), ("bottom", -1.0)):
+            boundary = depths[layer] if side == "top" else depths[layer + 1]
+            offset = np.where(np.arange(count) % 3 == 0, 0.0, 2e-5 * rng.uniform(0.5, 1.0, count))
+            depth = boundary - past * offset  # above the top / below the bottom
+            d = rng.normal(size=(count, 3))
+            d[:, 1] *= 0.5  # keep rays off the limb axis' direction (a cylinder needs d_xz != 0)
+            d /= np.linalg.norm(d, axis=1, keepdims=True)
+            angle = rng.uniform(-0.6, 0.6, count)  # around the limb's top
+            if kind == "planar":
+                p = np.c_[rng.uniform(-5, 5, count), rng.uniform(-5, 5, count), -depth]
+                outward = d[:, 2]
+            else:
+                r = radius - depth
+                p = np.c_[r * np.sin(angle), rng.uniform(-5, 5, count), r * np.cos(angle) - radius]
+                outward = d[:, 0] * np.sin(angle) + d[:, 2] * np.cos(angle)
+            p = p.astype(np.float32).astype(float)
+            leaving = (outward > 0) if side == "top" else (outward < 0)
+            region = np.full(count, layer)
+            t, nxt, _ = queried(stack, p, d, region)
+            beyond = (layer - 1 if layer > 0 else stack.air_top) if side == "top" else (
+                layer + 1 if layer < stack.n_layers - 1 else stack.air_bottom)
+            # leaving: 0 from past the surface, else the float64 distance to it (micrometres)
+            if kind == "planar":
+                exit_t = np.maximum((-boundary - p[:, 2]) / d[:, 2], 0.0)
+            else:
+                lo, hi = _ray_cylinder_roots(p, d, radius, radius - boundary)
+                exit_t = np.maximum(hi if side == "top" else lo, 0.0)
+            assert np.all(t[leaving] >= 0.0) and np.all(nxt[leaving] == beyond), (kind, layer, side)
+            clear = leaving & (np.abs(outward) > 0.05)
+            assert np.all(np.abs(t[clear] - exit_t[clear]) < 1e-4), (kind, layer, side)
+            assert np.mean(t[clear] == 0.0) > 0.3  # the past and the on-plane ones cross at once
+            # heading back in: the distance to the layer's other boundary (float64 geometry here)
+            back = ~leaving & (np.abs(outward) > 1e-3)
+            other = depths[layer + 1] if side == "top" else depths[layer]
+            if kind == "planar":
+                expected = (-other - p[back, 2]) / d[back, 2]
+            else:
+                r_other = radius - other
+                lo, hi = _ray_cylinder_roots(p[back], d[back], radius, r_other)
+                expected = hi if side == "bottom" else np.where(np.isfinite(lo) & (lo > 0), lo, np.inf)
+                if side == "top":  # inwards from the top: the inner cylinder if the ray meets it, else out again
+                    _, out_far = _ray_cylinder_roots(p[back], d[back], radius, radius - depths[layer])
+                    misses = ~((hi - lo) > 0) | ~(lo > 0)
+                    expected = np.where(misses, out_far, expected)
+            expected = np.minimum(expected, REACH + 1.0)
+            got = np.minimum(t[back], REACH + 1.0)
+            assert np.allclose(got, expected, atol=2e-3, rtol=1e-4), (kind, layer, side)
