@@ -8,7 +8,8 @@ cd "$(dirname "$0")"
 
 # Dr.Jit's LLVM backend needs LLVM >= 16; Debian 12's default LLVM 15 aborts ("Cannot select: fminimum").
 ensure_llvm() {
-    if ! ldconfig -p | grep -q 'libLLVM-19\.so'; then
+    # Debian 12's libllvm19 ships libLLVM.so.19.1, later ones libLLVM-19.so
+    if ! ldconfig -p | grep -Eq 'libLLVM(-19\.so|\.so\.19)'; then
         local sudo=""
         [ "$(id -u)" -eq 0 ] || sudo="sudo"
         echo "[setup] installing libllvm19 from Debian's packages"

@@ -36,9 +36,11 @@ __all__ = ["StudyRig", "STUDY_KERNEL", "study_scene", "without_veins", "choose_s
 AUTO_SENSORS = ("firefly_mv_stereo", "goldeye_p032")
 #: The kernel estimator's table budgets for studies: the IC's error comes from the vein's shadow
 #: profile (measured at 940 and 1700 nm, Fitzpatrick VI: 8,000 photons per bin give IC ± 0.0014 and
-#: ± 0.0032, 32,000 give ± 0.0008 and ± 0.0014; 4x the kernel photons change neither), so twice
-#: the default profile budget and a fifth of the default kernel photons.
-STUDY_KERNEL = KernelSettings(kernel_photons=400_000, profile_photons_per_bin=32_000)
+#: ± 0.0032, 32,000 give ± 0.0008 and ± 0.0014; 4x the kernel photons change neither; at the band
+#: sweep's two largest bars, 1690 nm VI and 1260 nm II, 32,000 gave ± 0.0011–0.0019 over two seeds
+#: and 48,000 ± 0.0005–0.0009), so three times the default profile budget and a fifth of the
+#: default kernel photons.
+STUDY_KERNEL = KernelSettings(kernel_photons=400_000, profile_photons_per_bin=48_000)
 #: A camera that responds here (beyond silicon's ~1100 nm cut-off) is labelled `swir`, else `nir`.
 INGAAS_PROBE_NM = 1300.0
 
