@@ -56,8 +56,8 @@ class StudyRig:
     from the same tables, so it costs little). `estimator`: the image estimator
     (`render.estimators`); `spp`: its samples per pixel (None: the estimator's default, the scene's
     64 paths for the reference walk, `kernel.sub_samples` for the kernel); `kernel`: the kernel's
-    table budgets (`STUDY_KERNEL`: IC standard errors <= 0.002 from 470 to 1700 nm, measured in
-    results/studies/ic_errors.md)."""
+    table budgets (`STUDY_KERNEL`: IC standard errors <= 0.002 from 470 to 1700 nm, measured by the
+    band sweep in results/studies/README.md)."""
 
     site: Literal["planar", "forearm"] = "planar"
     reference: Literal["background", "twin"] = "background"
