@@ -279,3 +279,28 @@ def test_a_photon_that_rounding_left_just_past_its_layer_boundary_crosses_it_at_
             expected = np.minimum(expected, REACH + 1.0)
             got = np.minimum(t[back], REACH + 1.0)
             assert np.allclose(got, expected, atol=2e-3, rtol=1e-4), (kind, layer, side)
+
+
+def test_rays_with_a_zero_direction_component_meet_the_boundary_the_march_finds():
+    """A collimated beam at normal incidence, or a camera ray through the centre pixel, runs with
+    d_x = d_y = 0 exactly until its first scattering; such a ray never meets the patch's x or y
+    walls. Guards `lateral_exit`'s `dc < 0` (as `dc < 1`, a ray with d_x = 0 was lost sideways at
+    once: random directions never have an exact zero)."""
+    stack = planar_stack()
+    s = math.sqrt(0.5)
+    directions = np.array([(0, 0, -1), (0, 0, 1), (1, 0, 0), (-1, 0, 0), (0, 1, 0), (0, -1, 0),
+                           (s, 0, -s), (0, s, -s), (-s, 0, s), (0, -s, s)], float)
+    rng = np.random.default_rng(11)
+    count = 150
+    box = np.c_[rng.uniform(-HALF[0] + 0.5, HALF[0] - 0.5, count),
+                rng.uniform(-HALF[1] + 0.5, HALF[1] - 0.5, count), rng.uniform(-4.0, -0.05, count)]
+    p = np.repeat(box, len(directions), axis=0)
+    d = np.tile(directions, (count, 1))
+    t_ref, beyond_ref, region = marched(stack, p, d)
+    keep = region < stack.n_regions
+    p, d, t_ref, beyond_ref, region = p[keep], d[keep], t_ref[keep], beyond_ref[keep], region[keep]
+    t, nxt, _ = queried(stack, p, d, region)
+    found = np.isfinite(t_ref)
+    agree = np.where(found, (np.abs(t - t_ref) < 2e-3) & (nxt == beyond_ref), t > REACH - 1e-3)
+    assert agree.mean() > 0.99, np.flatnonzero(~agree)[:10]
+    assert (beyond_ref[found] == stack.lost).any()  # the rays along x and y do reach the walls
