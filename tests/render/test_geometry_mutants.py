@@ -170,9 +170,11 @@ def test_next_boundary_and_its_normal_match_a_brute_force_march(build):
 
 def test_stack_and_vein_checks_name_the_field_and_keep_their_bounds():
     """Depths increasing and > 0, only the last one infinite, a cylinder radius strictly between the
-    deepest finite boundary and infinity, a vein's layer in range, a tube of ≥ 2 points and r > 0."""
+    deepest finite boundary (0 when there is none) and infinity, a vein's layer in range, a tube of
+    ≥ 2 points and r > 0."""
     LayerStack((1.0, 5.0), kind="cylinder", radius_mm=5.001)
     LayerStack((1.0, math.inf), kind="cylinder", radius_mm=1.001)
+    LayerStack((math.inf,), kind="cylinder", radius_mm=0.5)  # no finite boundary: any radius > 0
     bad = [dict(bottoms_mm=(1.0, 5.0), kind="cylinder", radius_mm=5.0),
            dict(bottoms_mm=(1.0, 5.0), kind="cylinder", radius_mm=math.inf),
            dict(bottoms_mm=(1.0, 1.0)), dict(bottoms_mm=(0.0, 1.0)), dict(bottoms_mm=()),
