@@ -55,10 +55,10 @@ class LayerStack:
 
     def __post_init__(self) -> None:
         b = list(self.bottoms_mm)
+        if any(math.isinf(x) for x in b[:-1]):
+            raise ValueError(f"LayerStack.bottoms_mm: only the last layer may be semi-infinite, got {b}")
         if not b or any(not (x > 0) for x in b) or any(b2 <= b1 for b1, b2 in zip(b, b[1:])):
             raise ValueError(f"LayerStack.bottoms_mm: must be increasing depths > 0 mm, got {b}")
-        if any(math.isinf(x) for x in b[:-1]):
-            raise ValueError("LayerStack.bottoms_mm: only the last layer may be semi-infinite")
         if self.kind not in ("planar", "cylinder"):
             raise ValueError(f"LayerStack.kind: must be 'planar' or 'cylinder', got {self.kind!r}")
         deepest = max([x for x in b if not math.isinf(x)], default=0.0)

@@ -182,6 +182,9 @@ def test_stack_and_vein_checks_name_the_field_and_keep_their_bounds():
     for kwargs in bad:
         with pytest.raises(ValueError, match="LayerStack"):
             LayerStack(**kwargs)
+    for bottoms in ((math.inf, 2.0), (1.0, math.inf, 2.0)):  # the specific message, not "increasing"
+        with pytest.raises(ValueError, match="only the last layer may be semi-infinite"):
+            LayerStack(bottoms)
     tube = VeinTube(np.array([[0.0, 0.0, -1.0], [0.0, 1.0, -1.0]]), 0.2, 1)
     LayerStack((0.5, 2.0), veins=(tube,))
     with pytest.raises(ValueError, match=r"veins\[0\].layer: must be in \[0, 0\]"):
