@@ -187,6 +187,7 @@ def test_stack_and_vein_checks_name_the_field_and_keep_their_bounds():
             LayerStack(bottoms)
     tube = VeinTube(np.array([[0.0, 0.0, -1.0], [0.0, 1.0, -1.0]]), 0.2, 1)
     LayerStack((0.5, 2.0), veins=(tube,))
+    LayerStack((2.0,), veins=(VeinTube(tube.points_mm, 0.2, 0),))  # layer 0 is in range
     with pytest.raises(ValueError, match=r"veins\[0\].layer: must be in \[0, 0\]"):
         LayerStack((2.0,), veins=(tube,))
     for points, radius in ((np.array([[0.0, 0.0, -1.0]]), 0.2), (np.zeros((2, 2)), 0.2),
