@@ -310,3 +310,25 @@ def test_rays_with_a_zero_direction_component_meet_the_boundary_the_march_finds(
     agree = np.where(found, (np.abs(t - t_ref) < 2e-3) & (nxt == beyond_ref), t > REACH - 1e-3)
     assert agree.mean() > 0.99, np.flatnonzero(~agree)[:10]
     assert (beyond_ref[found] == stack.lost).any()  # the rays along x and y do reach the walls
+
+
+def test_rays_perpendicular_to_a_vein_axis_meet_it_along_its_whole_length():
+    """A ray exactly perpendicular to a straight vein's axis (d·u = 0: light straight down onto a
+    vein along y) takes the capsule's `dd == 0` branch, which keeps the cylinder part where the
+    ray's axial position lies within the segment. Rays onto the shallow vein (along y from y = -6
+    to -1 mm) between 0.4 and 0.95 mm from its start, out of its end sphere's reach, from above and
+    from the side. Guards the `(wu >= 0) & (wu <= length)` bounds (as `wu >= 1` those rays missed
+    the vein)."""
+    stack = planar_stack()
+    rng = np.random.default_rng(13)
+    count = 200
+    y = rng.uniform(-5.6, -5.05, count)
+    above = np.c_[2.0 + rng.uniform(-0.2, 0.2, count), y, np.full(count, -0.3)]
+    side = np.c_[np.full(count, 0.5), y, -0.8 + rng.uniform(-0.2, 0.2, count)]
+    p = np.concatenate([above, side])
+    d = np.concatenate([np.tile([0.0, 0.0, -1.0], (count, 1)), np.tile([1.0, 0.0, 0.0], (count, 1))])
+    t_ref, beyond_ref, region = marched(stack, p, d)
+    shallow = stack.n_layers + 2
+    assert np.all(region == 1) and np.all(beyond_ref == shallow)  # every ray enters the vein
+    t, nxt, _ = queried(stack, p, d, region)
+    assert np.all(nxt == shallow) and np.allclose(t, t_ref, atol=2e-3)
