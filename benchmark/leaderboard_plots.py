@@ -98,10 +98,17 @@ def write_plots(board: Mapping[str, Any], out_dir: Path, top: int = TOP_METHODS)
         handles, names = axes[0].get_legend_handles_labels()
         figure.legend(handles, names, loc="outside right center", fontsize=8, title=f"top {len(panels[0].methods)} by F1")
         level = round(100 * board["settings"]["confidence"])
-        figure.suptitle(f"Dataset {board['dataset_hash'][:12]}: means with {level} % bootstrap intervals", fontsize=10)
+        figure.suptitle(f"Dataset {_dataset_label(board['dataset_hash'])}: means with {level} % bootstrap intervals",
+                        fontsize=10)
         _save_atomic(figure, out_dir / name)
         written[name] = panels
     return written
+
+
+def _dataset_label(dataset_hash: str) -> str:
+    """'bench-standard-test (97d16802)' from 'bench-standard-test:97d16802…' (a bare hash: its first 12)."""
+    name, _, digest = dataset_hash.rpartition(":")
+    return f"{name} ({digest[:8]})" if name else digest[:12]
 
 
 def _draw(ax, panel: Panel) -> None:

@@ -97,3 +97,11 @@ def test_a_stratum_nobody_has_draws_nothing(board, tmp_path):
     assert "leaderboard_band.png" not in write_plots(no_band, tmp_path)
     json_path, md_path = write_leaderboard(no_band, tmp_path / "quiet", plots=False)
     assert "## Plots" not in md_path.read_text() and not list((tmp_path / "quiet").glob("*.png"))
+
+
+def test_the_figure_title_names_the_dataset_not_a_cut_of_its_recipe_hash():
+    """A schema-2 hash is 'name:digest'; the title showed its first 12 characters ('bench-standa')."""
+    from benchmark.leaderboard_plots import _dataset_label
+
+    assert _dataset_label("bench-standard-test:97d16802abf4bef6") == "bench-standard-test (97d16802)"
+    assert _dataset_label("f3f3e7a1b2c3d4e5f6") == "f3f3e7a1b2c3"

@@ -232,8 +232,8 @@ def test_a_photon_that_rounding_left_just_past_its_layer_boundary_crosses_it_at_
     boundary where geometry puts it. Guards `_plane_distance`'s `t > 0` (a photon exactly on its
     layer's top plane flew on: it crossed nothing) and the cylinder roots' `t2 > 0`, `t1 > 0`
     (a photon a rounding error outside its layer's outer cylinder flew on outwards)."""
-    radius = RADIUS if kind == "cylinder" else 0.0
-    stack = LayerStack(BOTTOMS, kind=kind, radius_mm=radius if kind == "cylinder" else None)
+    stack = LayerStack(BOTTOMS) if kind == "planar" else LayerStack(BOTTOMS, kind="cylinder", radius_mm=RADIUS)
+    radius = stack.radius_mm
     depths = (0.0, *BOTTOMS)
     rng = np.random.default_rng(3)
     count = 600
