@@ -40,9 +40,10 @@ from scipy.signal import fftconvolve
 
 from render.backend import dr, mi
 from render.image import PER_MM2_TO_PER_M2, BandImage, CameraRenderer
-from render.kernel_tally import (Kernel, ShadowProfile, VeinSpec, tally_edge_profile, tally_kernel,
-                                 tally_vein_profiles)
+from render.kernel_tally import (AXIAL_OFFSETS_MM, Kernel, ShadowProfile, VeinSpec, tally_axial_shares,
+                                 tally_edge_profile, tally_kernel, tally_vein_profiles)
 from render.surface_chart import SurfaceChart
+from render.vein_ends import axial_share, blood_intervals, polyline_coordinates
 from render.walk import RegionOptics
 from scenes.settings import KernelSettings
 
@@ -75,6 +76,8 @@ class _Grid:
     v0: float
     cell: float
     shape: tuple[int, int]
+    #: Chart box (u_min, u_max, v_min, v_max) mm of the skin points the pixels see.
+    view_mm: tuple[float, float, float, float] = (-math.inf, math.inf, -math.inf, math.inf)
 
     def coordinates(self) -> tuple[np.ndarray, np.ndarray]:
         j, i = np.mgrid[0:self.shape[0], 0:self.shape[1]]
@@ -151,7 +154,53 @@ class KernelRenderer(CameraRenderer):
                                           s.batches, seed + 1000, self.scene.render.max_depth, self.f_mod_hz)
             for v, profile in zip(owner, tallied):
                 profiles[v].append(profile)
+            self._tally_axial_shares(optics, seed, grid, specs, owner, profiles)
         return kernel, profiles, edge
+
+    def _blood_intervals(self, grid: "_Grid | None") -> list[tuple[float, float]]:
+        """Per vein the chart arc-length interval (mm) of the blood it alone holds
+        (`render.vein_ends.blood_intervals`); ends out of the view's reach, or at the patch's sides or
+        the limb's ends, lie at infinity."""
+        lines = [np.stack(c, axis=1) for c in self._vein_depths()]
+        radii = [tube.radius_mm for tube in self.stack.veins]
+        names = [vein.name for vein in self.scene.veins]
+        partners = [set() for _ in names]
+        for i, vein in enumerate(self.scene.veins):
+            for other in vein.junction_with:
+                j = names.index(other)
+                partners[i].add(j)
+                partners[j].add(i)
+        view = grid.view_mm if grid is not None else (0.0, 0.0, 0.0, 0.0)
+        reach = self.settings.profile_reach_mm + max(radii, default=0.0)
+        hx, hy = self.stack.half_extent_mm if self.stack.half_extent_mm is not None else (math.inf, math.inf)
+
+        def in_reach(point: np.ndarray) -> bool:
+            u, v = float(point[0]), float(point[1])
+            on_side = abs(v) >= hy - 0.5 or (self.stack.kind == "planar" and abs(u) >= hx - 0.5)
+            near = view[0] - reach <= u <= view[1] + reach and view[2] - reach <= v <= view[3] + reach
+            return near and not on_side
+
+        return blood_intervals(lines, radii, partners, in_reach)
+
+    def _tally_axial_shares(self, optics: RegionOptics, seed: int, grid: "_Grid | None", specs: list[VeinSpec],
+                            owner: list[int], profiles: list[list[ShadowProfile]]) -> None:
+        """C(d, t) for the profiles of every vein with an end in view (`tally_axial_shares`), on the
+        profile's bins out to 4 mm past the wall, attached to its `ShadowProfile`s."""
+        ends = [any(math.isfinite(b) for b in interval) for interval in self._blood_intervals(grid)]
+        chosen = [k for k, v in enumerate(owner) if ends[v]]
+        if not chosen:
+            return
+        s = self.settings
+        widest = max(specs[k].radius_mm for k in chosen)
+        edges = profile_bin_edges(widest, s)
+        edges = edges[edges <= widest + 4.0 + 1e-9]
+        shares = tally_axial_shares(self.stack, optics, [specs[k] for k in chosen], self.surface,
+                                    max(s.profile_photons_per_bin // s.batches, 1), edges, s.batches, seed + 2000,
+                                    self.scene.render.max_depth)
+        flat = [p for per_vein in profiles for p in per_vein]
+        centres = 0.5 * (edges[:-1] + edges[1:])
+        for k, share in zip(chosen, shares):
+            flat[k].axial_share, flat[k].axial_distance_mm = share, centres
 
     # -- fields on the chart grid ----------------------------------------------------------------
     def _grid(self, u: np.ndarray, v: np.ndarray) -> _Grid:
@@ -169,7 +218,8 @@ class KernelRenderer(CameraRenderer):
             hy = self.stack.half_extent_mm[1]
             lo_v, hi_v = max(lo_v, -hy), min(hi_v, hy)
         shape = (int(math.floor((hi_v - lo_v) / cell)) + 1, int(math.floor((hi_u - lo_u) / cell)) + 1)
-        return _Grid(lo_u, lo_v, cell, shape)
+        view = (float(u.min()), float(u.max()), float(v.min()), float(v.max()))
+        return _Grid(lo_u, lo_v, cell, shape, view)
 
     def _exit_field(self, grid: _Grid) -> np.ndarray:
         """E(x′) on the grid (W/mm²) per channel (channels, rows, columns): the Fresnel-weighted LED
@@ -196,8 +246,12 @@ class KernelRenderer(CameraRenderer):
         gu, gv = grid.coordinates()
         edge_distances = self._edge_distances(gu, gv) if edge is not None else []
         reach = max((p.distance_mm[-1] for per_vein in profiles for p in per_vein), default=0.0) + grid.cell
-        veins = ([_polyline_distance(gu, gv, cu, cv, ch, reach) for cu, cv, ch in self._vein_depths()]
-                 if with_veins else [])
+        veins = []
+        if with_veins:
+            for (cu, cv, ch), (a, b) in zip(self._vein_depths(), self._blood_intervals(grid)):
+                dist, depth, sigma, perp = polyline_coordinates(gu, gv, cu, cv, ch, reach)
+                ends = (a, b) if math.isfinite(a) or math.isfinite(b) else None
+                veins.append((perp if ends else dist, depth, sigma, ends))
         rows = np.arange(grid.shape[0])[:, None]
         cols = np.arange(grid.shape[1])[None, :]
         fields = []
@@ -209,9 +263,12 @@ class KernelRenderer(CameraRenderer):
                 for dist in edge_distances:
                     inside = _interp(np.maximum(dist, 0.0), edge.distance_mm, edge.channel(c)[batch])
                     total = total * np.where(dist > edge.distance_mm[-1], 1.0, inside)
-                for (dist, depth), per_vein in zip(veins, profiles):
+                for (dist, depth, sigma, ends), per_vein in zip(veins, profiles):
                     values = [np.where(dist > prof.distance_mm[-1], 1.0,
                                        _interp(dist, prof.distance_mm, prof.channel(c)[batch])) for prof in per_vein]
+                    if ends is not None:
+                        values = [_with_ends(value, prof, batch, dist, sigma, ends)
+                                  for value, prof in zip(values, per_vein)]
                     if len(values) == 1:
                         total = total * values[0]
                         continue
@@ -383,29 +440,15 @@ def _interp(x: np.ndarray, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
     return np.interp(x, xp, fp)
 
 
-def _polyline_distance(gu: np.ndarray, gv: np.ndarray, cu: np.ndarray, cv: np.ndarray, ch: np.ndarray,
-                       reach_mm: float = math.inf) -> tuple[np.ndarray, np.ndarray]:
-    """Chart distance (mm) from the points of a regular grid (gu, gv: 2-D, u along columns, v along
-    rows) to the polyline (cu, cv), and the polyline's depth `ch` interpolated at the nearest point;
-    only points within `reach_mm` of a segment's bounding box are measured (the others keep inf)."""
-    best = np.full(gu.shape, np.inf)
-    depth = np.zeros(gu.shape)
-    u_axis, v_axis = gu[0], gv[:, 0]
-    for k in range(len(cu) - 1):
-        au, av = cu[k], cv[k]
-        du, dv = cu[k + 1] - au, cv[k + 1] - av
-        cols = slice(*np.searchsorted(u_axis, [min(au, au + du) - reach_mm, max(au, au + du) + reach_mm]))
-        rows = slice(*np.searchsorted(v_axis, [min(av, av + dv) - reach_mm, max(av, av + dv) + reach_mm]))
-        pu, pv = gu[rows, cols], gv[rows, cols]
-        if pu.size == 0:
-            continue
-        length2 = du * du + dv * dv
-        t = np.zeros(pu.shape) if length2 == 0 else np.clip(((pu - au) * du + (pv - av) * dv) / length2, 0, 1)
-        dist = np.hypot(pu - (au + t * du), pv - (av + t * dv))
-        window_best = best[rows, cols]
-        closer = dist < window_best
-        best[rows, cols] = np.where(closer, dist, window_best)
-        depth[rows, cols] = np.where(closer, ch[k] + t * (ch[k + 1] - ch[k]), depth[rows, cols])
-    return best, depth
-
-
+def _with_ends(shadow: np.ndarray, profile: ShadowProfile, batch: int, d: np.ndarray, sigma: np.ndarray,
+               ends: tuple[float, float]) -> np.ndarray:
+    """A piece's shadow with its blood on the arc interval `ends` (`render.vein_ends`):
+    S(d) ** [C(d, b − σ) − C(d, a − σ)], the weight held to [0, 1]."""
+    a, b = ends
+    share = profile.axial_share[batch]
+    ahead = axial_share(share, profile.axial_distance_mm, AXIAL_OFFSETS_MM, d, b - sigma)
+    behind = axial_share(share, profile.axial_distance_mm, AXIAL_OFFSETS_MM, d, a - sigma)
+    weight = np.clip(ahead - behind, 0.0, 1.0)
+    if np.iscomplexobj(shadow):
+        return np.exp(weight * np.log(shadow))
+    return np.power(np.maximum(shadow, 1e-300), weight)

@@ -39,6 +39,8 @@ from render.walk import C_MM_PER_S, FIXED_POINT_SCALE, Photons, RegionOptics, Wa
 PROFILE_TUBE_HALF_LENGTH_MM = 100.0
 #: Half width (mm) of the patch whose edge an edge-profile tally launches next to.
 EDGE_HALF_WIDTH_MM = 100.0
+#: Axial offsets t (mm) at which a vein shadow's axial share C(d, t) is tabulated (`tally_axial_shares`).
+AXIAL_OFFSETS_MM = np.array([0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.5, 8.0, 10.0, 13.0])
 
 
 @dataclass
@@ -85,6 +87,10 @@ class ShadowProfile:
     interactions: int
     photons: int
     phasor_shadow: np.ndarray | None = None
+    #: C(d, t) per batch (batches, bins, `AXIAL_OFFSETS_MM`) at `axial_distance_mm`, when tallied
+    #: (`tally_axial_shares`: only for a vein with an end in view).
+    axial_share: np.ndarray | None = None
+    axial_distance_mm: np.ndarray | None = None
 
     def channel(self, c: int) -> np.ndarray:
         """S of channel 0 (intensity) or 1 (the phasor's, complex)."""
@@ -187,6 +193,19 @@ def tally_kernel(stack: LayerStack, optics: RegionOptics, surface, photons: int,
     return Kernel(density[0].real, cell_mm, beyond[0].real, interactions, per_batch * batches, *phasor)
 
 
+def _binned_launch_points(edges_mm: np.ndarray, photons_per_bin: int, position, seed: int, batch: int):
+    """Chart launch points (u, v) and bin index (pid) of `photons_per_bin` photons per distance bin,
+    uniform within each bin, for batch `batch`: `position(d)` maps a distance to the chart point."""
+    lower = mi.Float(edges_mm[:-1].astype(np.float32))
+    widths = mi.Float(np.diff(edges_mm).astype(np.float32))
+    n = (len(edges_mm) - 1) * photons_per_bin
+    pid = dr.arange(mi.UInt32, n) // photons_per_bin
+    jitter = mi.PCG32(size=n, initstate=dr.opaque(mi.UInt64, (seed * 7_919 + batch) % 2**64),
+                      initseq=dr.arange(mi.UInt64, n)).next_float32()
+    u, v = position(dr.gather(mi.Float, lower, pid) + jitter * dr.gather(mi.Float, widths, pid))
+    return u, v, pid
+
+
 def _twin_profiles(perturbed: list[tuple[LayerStack, list]], reference: tuple[LayerStack, list], clip, surface,
                    photons_per_bin: int, edges_mm: np.ndarray, position, batches: int, seed: int, max_depth: int,
                    f_mod_hz: float) -> tuple[np.ndarray, list[np.ndarray], np.ndarray, int, int]:
@@ -203,17 +222,12 @@ def _twin_profiles(perturbed: list[tuple[LayerStack, list]], reference: tuple[La
                               f_mod_hz=f_mod_hz))
     edges_mm = np.asarray(edges_mm, float)
     bins = len(edges_mm) - 1
-    lower = mi.Float(edges_mm[:-1].astype(np.float32))
-    widths = mi.Float(np.diff(edges_mm).astype(np.float32))
     n = bins * photons_per_bin
     kind, radius = reference[0].kind, reference[0].radius_mm
     means = [[] for _ in walkers]
     interactions = 0
     for b in range(batches):
-        pid = dr.arange(mi.UInt32, n) // photons_per_bin
-        jitter = mi.PCG32(size=n, initstate=dr.opaque(mi.UInt64, (seed * 7_919 + b) % 2**64),
-                          initseq=dr.arange(mi.UInt64, n)).next_float32()
-        u, v = position(dr.gather(mi.Float, lower, pid) + jitter * dr.gather(mi.Float, widths, pid))
+        u, v, pid = _binned_launch_points(edges_mm, photons_per_bin, position, seed, b)
         for walker, out in zip(walkers, means):  # the same photons in every stack
             totals = walker.run(_launch(surface, kind, radius, u, n, seed * 1_000_003 + 17 * b + 5, pid, v),
                                 n_outputs=bins, exact_sums=True)
@@ -291,3 +305,80 @@ def tally_edge_profile(stack: LayerStack, optics: RegionOptics, axis: int, surfa
         max_depth, f_mod_hz)
     ratio = edged_total / cut_total  # (channels, batches, bins)
     return ShadowProfile(centres, ratio[0].real, 0.0, 0.0, interactions, paths, ratio[1] if len(ratio) > 1 else None)
+
+
+def _axial_bin(v, edges_mm: np.ndarray):
+    """Index of the axial bin of v (mm): 0 below the first edge, k past the k-th edge."""
+    index = mi.UInt32(0)
+    for edge in edges_mm:
+        index += dr.select(v >= float(edge), mi.UInt32(1), mi.UInt32(0))
+    return index
+
+
+def tally_axial_shares(stack: LayerStack, optics: RegionOptics, veins: list[VeinSpec], surface,
+                       photons_per_bin: int, edges_mm: np.ndarray, batches: int, seed: int,
+                       max_depth: int) -> list[np.ndarray]:
+    """Per straight vein, C(d, t) per batch (batches, bins, `AXIAL_OFFSETS_MM`): the share of its
+    shadow ΔT(d) carried by the paths whose first contact with the vein lies less than t mm ahead of
+    their entry point along the vein's axis (first-contact attribution). A vein that ends t mm ahead
+    of a pixel casts C(d, t) of the infinite vein's shadow there (in the exponent:
+    S_end = S(d)^C(d, t)); two pieces joined end to end sum to the whole (C(d, t) + C(d, −t) = 1).
+
+    The same photons walk the vein's stack and the vein-free one; each walk moves a photon's later
+    scores to the axial bin of its first contact (the veined walk where it meets the vein's
+    boundary, the vein-free walk where its free flight enters the vein's cylinder), so the scores
+    before it cancel. Estimated on both sides of the entry point and symmetrised:
+    C(d, t) = ½[F(d, t) + 1 − F(d, −t)], F the cumulative share (C(d, 0) = ½ exactly)."""
+    free = _vein_free(stack)
+    n_l = free.n_layers
+    offsets = AXIAL_OFFSETS_MM
+    axial_edges = np.r_[-offsets[:0:-1], offsets]  # -13 ... -0.25, 0, 0.25 ... 13
+    n_axial = len(axial_edges) + 1
+    zero = len(offsets) - 1  # index of the edge at 0
+    edges_mm = np.asarray(edges_mm, float)
+    bins = len(edges_mm) - 1
+    n = bins * photons_per_bin
+    geometry_free = Geometry(free)
+    shares = []
+    for vein in veins:
+        ends = [[0.0, -PROFILE_TUBE_HALF_LENGTH_MM, -vein.depth_mm], [0.0, PROFILE_TUBE_HALF_LENGTH_MM, -vein.depth_mm]]
+        veined = LayerStack(free.bottoms_mm, kind=free.kind, radius_mm=free.radius_mm, half_extent_mm=None,
+                            veins=(VeinTube(np.array(ends), vein.radius_mm, vein.layer),))
+        h, r2 = float(vein.depth_mm), float(vein.radius_mm) ** 2
+
+        def tag(pid, touch, v_hit):
+            return dr.select(touch & (pid < bins), bins + pid * n_axial + _axial_bin(v_hit, axial_edges), pid)
+
+        def retag_veined(pid, p, d, step, crosses, nxt):
+            return tag(pid, crosses & (nxt == n_l), p.y + step * d.y)
+
+        def retag_free(pid, p, d, step, crosses, nxt):
+            oz = p.z + h
+            a = d.x * d.x + d.z * d.z
+            b = p.x * d.x + oz * d.z
+            c = p.x * p.x + oz * oz - r2
+            disc = b * b - a * c
+            t0 = (-b - dr.safe_sqrt(disc)) / dr.maximum(a, 1e-20)
+            inside = c <= 0
+            touch = inside | ((a > 0) & (disc >= 0) & (t0 >= 0) & (t0 <= step))
+            return tag(pid, touch, p.y + dr.select(inside, 0.0, t0) * d.y)
+
+        walkers = []
+        for st, coeff, retag in ((veined, _layer_coefficients(optics, n_l, vein.optics), retag_veined),
+                                 (free, _layer_coefficients(optics, n_l), retag_free)):
+            geometry = geometry_free if st is free else Geometry(st)
+            walkers.append(Walker(geometry, RegionOptics.for_geometry(geometry, *coeff),
+                                  _TallyExit(surface, st.kind, st.radius_mm, 0.0), max_depth=max_depth, retag=retag))
+        per_batch = []
+        for b in range(batches):
+            u, v, pid = _binned_launch_points(edges_mm, photons_per_bin, lambda dist: (dist, mi.Float(0.0)), seed, b)
+            tops = [w.run(_launch(surface, free.kind, free.radius_mm, u, n, seed * 1_000_003 + 17 * b + 5, pid, v),
+                          n_outputs=bins * (1 + n_axial), exact_sums=True).top for w in walkers]
+            delta = (tops[0] - tops[1])[bins:].reshape(bins, n_axial)
+            total = delta.sum(axis=1, keepdims=True)
+            cumulative = np.cumsum(delta, axis=1)[:, :-1] / np.where(total == 0, 1.0, total)  # F at each edge
+            share = 0.5 * (cumulative[:, zero:] + 1 - cumulative[:, zero::-1])
+            share = np.maximum.accumulate(np.clip(share, 0.5, 1.0), axis=1)
+            per_batch.append(share)
+        shares.append(np.stack(per_batch))
+    return shares

@@ -143,7 +143,10 @@ class Walker:
 
     def __init__(self, geometry: Geometry, optics: RegionOptics, surface: SurfaceExit,
                  max_depth: int = 100_000, chunk_iters: int = 256, f_mod_hz: float = 0.0,
-                 absorption: str = "analog"):
+                 absorption: str = "analog", retag=None):
+        """`retag(pid, p, d, step, crosses, next_region) -> pid`, when given, is called after every
+        free flight (from p along d for `step` mm, ending on the boundary to `next_region` where
+        `crosses`) and may move a photon's later scores to another output (`Photons.pid`)."""
         if max_depth < 1:
             raise ValueError(f"max_depth: must be >= 1, got {max_depth}")
         if absorption not in ("analog", "implicit"):
@@ -154,6 +157,7 @@ class Walker:
         self.max_depth = max_depth
         self.absorption = absorption
         self.chunk_iters = chunk_iters
+        self.retag = retag
         self.k_mod = 2 * math.pi * f_mod_hz / C_MM_PER_S  # rad per mm of optical path
         self.set_optics(optics)
 
@@ -187,6 +191,8 @@ class Walker:
             t_b, nxt = geo.next_boundary(ph.p, ph.d, ph.region, s)
             crosses = t_b <= s
             step = dr.select(crosses, t_b, s)
+            if self.retag is not None:
+                ph.pid = self.retag(ph.pid, ph.p, ph.d, step, crosses, nxt)
             ph.p = ph.p + ph.d * step
             ph.path_mm += n_here * step
             if crosses:
