@@ -268,3 +268,115 @@ def test_quick_study_writes_a_consistent_study(tmp_path):
     assert main(["design", "--quick", "--out", str(out), "--quiet"]) == 0  # a rerun reuses the tables
     assert (out / "tables.npz").stat().st_mtime == tables
     assert json.loads((out / "study.json").read_text())["best"] == study["best"]
+
+
+def _synthetic_evaluator(radii_mm: tuple[float, ...], shadow: float, design, frame_rate_hz: float = 30.0):
+    """An evaluator on one field point, one member with veins of `radii_mm` all casting `shadow`,
+    whose tables are given rather than tallied (ring weights 0.01 per annulus, beyond 0.02)."""
+    space = dataclasses.replace(load_space("quick", {"objective": {"field_mm": [1.0, 1.0], "field_points": [1, 1]}}),
+                                frame_rate_hz=frame_rate_hz)
+    veins = tuple(Vein(5.0, r) for r in radii_mm)
+    population = Population("synthetic", "", (Member(0, 2, 25.0, 1.2, 8.0, veins, 1),))
+    v, j = len(veins), len(RING_EDGES_MM) - 1
+    tables = PopulationTables(design.part.peak_nm, np.full((1, j), 0.01), np.array([0.02]), np.full((1, v), shadow),
+                              np.zeros((1, v)), np.array([radii_mm]), np.full((1, v), 5.0), np.array([2]),
+                              np.array([25.0]), 1.4, 0.0)
+    return Evaluator(space, population, {design.part.peak_nm: tables}), tables
+
+
+def _light(e_w_mm2: float, camera: float = 0.8):
+    """Uniform irradiance `e_w_mm2` (W/mm²) at the point and on every annulus, no glare."""
+    from benchmark.design.evaluate import LightFields
+
+    return LightFields(np.array([e_w_mm2]), np.full((1, len(RING_EDGES_MM) - 1), e_w_mm2), np.array([camera]),
+                       np.zeros(1), 1.0)
+
+
+def _emva_sigma_e(signal_e: float, emva, exposure_s: float) -> float:
+    """EMVA 1288 noise of one pixel (e⁻): √(μe + μd t + σr² + σq²/K² + (PRNU μe)² + DSNU²), K the
+    system gain at the lowest analogue gain (the evaluator's), σq² = 1/12 DN²."""
+    k = emva.system_gain_dn_per_e * emva.gain_min
+    return math.sqrt(signal_e + emva.dark_current_at() * exposure_s + emva.read_noise_e**2 + 1 / 12 / k**2
+                     + (emva.prnu_fraction * signal_e) ** 2 + emva.dsnu_e**2)
+
+
+def test_vein_cnr_is_rose_contrast_times_the_footprint_over_the_noise():
+    """Rose's model at auto-exposure: the background fills AUTO_EXPOSURE_FILL of the full well, so
+    e_b = fill·FW whatever the light, e_v = S e_b, and CNR = (1 − S) e_b √n / σ(e_b) with
+    √n = 2r/pixel (the vein's square footprint in pixels, at least one pixel) and σ the EMVA 1288
+    noise; the exposure is t = fill·FW/(κ L_b), L_b = A (Σ w_j Ē_j + beyond·E)·10⁶ W m⁻² sr⁻¹.
+    Veins of 1, 2 and 4 pixels across have CNRs in the ratio 1 : 2 : 4; a vein narrower than a
+    pixel has the one-pixel CNR."""
+    from benchmark.design.evaluate import camera_sensor_model
+    from benchmark.studies.evaluate import AUTO_EXPOSURE_FILL
+
+    design = dataclasses.replace(paper2_design(), led="swir1300", camera="goldeye_p032")
+    probe, _ = _synthetic_evaluator((1.0,), 0.9, design)
+    pixel_mm = probe.pixel_mm(design)
+    radii = (0.25 * pixel_mm, 0.5 * pixel_mm, pixel_mm, 2 * pixel_mm)
+    evaluator, tables = _synthetic_evaluator(radii, 0.9, design)
+    emva = camera_sensor_model("goldeye_p032").emva
+    kappa = float(evaluator.response(design)[0])
+    exposure_s = 5e-3  # inside the sensor's range and one frame at 30 Hz
+    full_well_e = AUTO_EXPOSURE_FILL * emva.full_well_e
+    radiance = full_well_e / (kappa * exposure_s)  # W m⁻² sr⁻¹ that the auto-exposure meets at 5 ms
+    e_w_mm2 = radiance / (0.8 * 1e6 * (tables.rings.sum() + tables.beyond[0]))
+    cnr, exposure = evaluator.cnr(design, _light(e_w_mm2))
+    assert exposure[0] == pytest.approx(exposure_s, rel=1e-9)
+    expected = (1 - 0.9) * full_well_e * np.maximum(2 * np.array(radii) / pixel_mm, 1.0) \
+        / _emva_sigma_e(full_well_e, emva, exposure_s)
+    np.testing.assert_allclose(cnr[0, :, 0], expected, rtol=1e-9)
+    np.testing.assert_allclose(cnr[0, :, 0] / cnr[0, 1, 0], [1.0, 1.0, 2.0, 4.0], rtol=1e-12)
+
+
+def test_exposure_stops_at_one_frame_period_and_the_cnr_follows_the_photons():
+    """Light too weak for auto-exposure within one frame at the space's frame rate: t = 1/f (below
+    the sensor's longest exposure), e_b = κ L_b t < fill·FW, and the CNR has the EMVA noise of that
+    signal; the frame rate limit binds (twice the frame rate halves the exposure and e_b)."""
+    from benchmark.design.evaluate import camera_sensor_model
+    from benchmark.studies.evaluate import AUTO_EXPOSURE_FILL
+
+    design = dataclasses.replace(paper2_design(), led="swir1300", camera="goldeye_p032")
+    emva = camera_sensor_model("goldeye_p032").emva
+    for rate_hz in (30.0, 60.0):
+        evaluator, tables = _synthetic_evaluator((1.0,), 0.8, design, frame_rate_hz=rate_hz)
+        kappa = float(evaluator.response(design)[0])
+        frame_s = 1.0 / rate_hz
+        assert frame_s < emva.exposure_max_s
+        radiance = 0.1 * AUTO_EXPOSURE_FILL * emva.full_well_e / (kappa * frame_s)  # a tenth of the fill in a frame
+        e_w_mm2 = radiance / (0.8 * 1e6 * (tables.rings.sum() + tables.beyond[0]))
+        cnr, exposure = evaluator.cnr(design, _light(e_w_mm2))
+        assert exposure[0] == pytest.approx(frame_s, rel=1e-12)
+        signal_e = kappa * radiance * frame_s
+        footprint = max(2 * 1.0 / evaluator.pixel_mm(design), 1.0)
+        assert cnr[0, 0, 0] == pytest.approx(0.2 * signal_e * footprint / _emva_sigma_e(signal_e, emva, frame_s),
+                                             rel=1e-9)
+
+
+def test_design_power_and_the_constraints_it_is_held_to():
+    """Optical power N·I₀·2π/(m + 1) of N cos^m diodes (m = ln ½ / ln cos θ½): paper 2's 72 SMC940
+    at 20 mW/sr, θ½ = 55° (m = 1.2470) give 72·20·2π/2.2470 = 4026.7 mW. `constraints` names the
+    total power over the space's limit and an irradiance over the IEC 62471 exempt-group 100 W/m²,
+    and nothing for a design within both."""
+    from benchmark.design.space import IEC62471_EXEMPT_IR_W_M2
+
+    design = paper2_design()
+    m = math.log(0.5) / math.log(math.cos(math.radians(55.0)))
+    assert design.total_power_mW() == pytest.approx(72 * 20.0 * 2 * math.pi / (m + 1), rel=1e-12)
+    assert design.total_power_mW() == pytest.approx(4026.7, abs=0.1)
+    assert dataclasses.replace(design, drive=0.5).total_power_mW() == pytest.approx(design.total_power_mW() / 2)
+    evaluator, _ = _synthetic_evaluator((1.0,), 0.9, design)
+    light = _light(1e-6)
+    within = dataclasses.replace(evaluator.space, total_power_mW=4030.0)
+    over = dataclasses.replace(evaluator.space, total_power_mW=4020.0)
+    evaluator.space = within
+    assert evaluator.constraints(design, dataclasses.replace(light, peak_irradiance_w_m2=99.9)) == []
+    bright = evaluator.constraints(design, dataclasses.replace(light, peak_irradiance_w_m2=100.1))
+    assert len(bright) == 1 and bright[0].startswith("irradiance 100.1 W/m2 > IEC 62471 exempt 100")
+    evaluator.space = over
+    assert evaluator.constraints(design, dataclasses.replace(light, peak_irradiance_w_m2=99.9)) == [
+        "total_power_mW 4027 > 4020"]
+    assert IEC62471_EXEMPT_IR_W_M2 == 100.0
+    evaluator.space = dataclasses.replace(over, iec62471_exempt=False)
+    assert evaluator.constraints(design, dataclasses.replace(light, peak_irradiance_w_m2=1e3)) == [
+        "total_power_mW 4027 > 4020"]

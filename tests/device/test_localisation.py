@@ -6,6 +6,7 @@ Truths the assertions use: the mock rig's own record of what each frame was (tri
 offsets, corrupted and saturated TOF pixels, stale registrations handed out), and the scene's ray
 cast skin points (`render.truth`)."""
 import json
+import math
 
 import numpy as np
 import pytest
@@ -50,6 +51,55 @@ def test_fault_free_run_maps_veins_on_the_skin(clean, hand):
     assert vein["x"]["mean_abs_mm"] < bound and vein["y"]["mean_abs_mm"] < bound
     assert set(clean["table2"]["control_points"]["table2"]["z"]) == {"n", "min_mm", "max_mm", "mean_abs_mm", "bias_mm"}
     assert clean["final_state"]["leds"] == "off"
+
+
+def test_skin_offset_shortens_each_mapped_point_along_its_ray():
+    """`Registration.map` with skin offset s moves every point p to p (1 − s/|p|): |p′| = |p| − s
+    along the same ray from the TOF camera (the subsurface delay lengthens the radial distance, not
+    the direction). Identity registration (equal pinhole cameras, no distortion), so each SWIR pixel
+    centre samples its own TOF pixel's xyz exactly."""
+    from device.hal import SwirTofCalibration
+    from device.registration import Registration
+
+    matrix = np.array([[100.0, 0.0, 3.5], [0.0, 100.0, 2.5], [0.0, 0.0, 1.0]])
+    calibration = SwirTofCalibration(matrix, np.zeros(5), (8, 6), matrix, np.zeros(5), (8, 6), 0.0, (0.0, 0.0), 1.0,
+                                     0.0, 0, 0, 0.0)
+    v, u = np.mgrid[0:6, 0:8].astype(float)
+    distance_mm = 400.0 + 10.0 * u + 5.0 * v  # radial distance per pixel along its ray
+    rays = np.stack([(u - 3.5) / 100.0, (v - 2.5) / 100.0, np.ones_like(u)], axis=-1)
+    xyz = rays / np.linalg.norm(rays, axis=-1, keepdims=True) * distance_mm[..., None]
+    px = np.array([[1.0, 1.0], [3.0, 2.0], [5.0, 4.0], [6.0, 3.0]])
+    offset_mm = 5.0
+    plain, _, ok = Registration(calibration).map(px, xyz, np.ones((6, 8), bool))
+    moved, _, ok_moved = Registration(calibration).map(px, xyz, np.ones((6, 8), bool), offset_mm)
+    assert ok.all() and ok_moved.all()
+    radius = np.linalg.norm(plain, axis=1)
+    np.testing.assert_allclose(radius, distance_mm[px[:, 1].astype(int), px[:, 0].astype(int)], rtol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(moved, axis=1), radius - offset_mm, rtol=1e-12)
+    np.testing.assert_allclose(moved / np.linalg.norm(moved, axis=1, keepdims=True), plain / radius[:, None],
+                               atol=1e-12)
+
+
+def test_table2_errors_are_small_with_the_skin_offset_and_its_size_without(hand, cache, clean):
+    """Paper 1's Table 2 on the hand, both ways. With the skin offset s (the calibration's median
+    TOF excess): every axis's mean absolute error is within the paper's own (2.5, 2.9, 3.1 mm, the
+    device criterion of results/device/README.md) and the z bias within s/5. Without it (same frames,
+    same points) each point sits s further along its ray, so the z bias grows by s⟨z/|p|⟩, between
+    s cos 25° (the points lie within 25° of the TOF axis) and s: a flipped or missing correction
+    fails the first part, a correction of the wrong size the second."""
+    from benchmark.papers.paper1_tables import PAPER1_TABLE2
+
+    offset_mm = clean["calibration"]["skin_offset_mm"]
+    assert 4.0 < offset_mm < 6.0
+    without = faulted(hand, cache, localisation={"skin_offset": False})
+    for kind in ("control_points", "vein_points"):
+        corrected, raw = clean["table2"][kind]["table2"], without["table2"][kind]["table2"]
+        for axis, (_, _, paper_mean_abs_mm) in PAPER1_TABLE2.items():
+            assert corrected[axis]["n"] == raw[axis]["n"] > 0, (kind, axis)
+            assert corrected[axis]["mean_abs_mm"] <= paper_mean_abs_mm, (kind, axis, corrected[axis])
+        assert abs(corrected["z"]["bias_mm"]) < offset_mm / 5, (kind, corrected["z"])
+        growth_mm = raw["z"]["bias_mm"] - corrected["z"]["bias_mm"]
+        assert offset_mm * math.cos(math.radians(25.0)) <= growth_mm <= offset_mm, (kind, growth_mm, offset_mm)
 
 
 def test_outputs_ply_and_json(hand, cache, tmp_path):

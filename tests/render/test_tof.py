@@ -143,6 +143,24 @@ def test_phase_wraps_at_the_unambiguous_range_and_distance_encoding_round_trips(
     assert np.max(np.abs(decoded - frame.distance_mm)) <= 0.5 * d_max / 0xFFFF + 1e-9
 
 
+def test_distances_past_half_the_unambiguous_range_decode_to_themselves(tof):
+    """d = c φ/(4π f) with φ wrapped to [0, 2π): a return from any distance in [0, d_max) decodes to
+    that distance, the far half of the range included (a wrap modulo π would fold d past d_max/2
+    onto d − d_max/2); and a white wall at 0.6 d_max measured through the 4 taps reads its distance
+    within 3 standard errors of the frame median (the noise law's σ per pixel)."""
+    d_max = tof.unambiguous_range_mm
+    distance_mm = np.linspace(0.0, 0.999 * d_max, 1001)
+    phase = wavenumber(tof) * 2 * distance_mm
+    np.testing.assert_allclose(phasor_depth_mm(np.cos(phase), np.sin(phase), tof.modulation_frequency_hz),
+                               distance_mm, rtol=0, atol=1e-6 * d_max)
+    far_mm = 0.6 * d_max
+    radiance = lambertian_radiance(tof, far_mm)
+    frame = tof.measure(*single_return(tof, 2 * far_mm, radiance), BAND, 200, np.random.default_rng(17))
+    centre = frame.distance_mm[52:86, 68:108]
+    sigma_mm = analytic_sigma_mm(tof, radiance, 200)
+    assert abs(np.median(centre) - far_mm) < 3 * 1.2533 * sigma_mm / math.sqrt(centre.size)
+
+
 def test_close_bright_target_saturates_with_zero_confidence(tof):
     dc, re, im = single_return(tof, 400.0, lambertian_radiance(tof, 200.0))
     frame = tof.measure(dc, re, im, BAND, 255, np.random.default_rng(15))
