@@ -171,7 +171,7 @@ class KernelRenderer(CameraRenderer):
                 partners[i].add(j)
                 partners[j].add(i)
         view = grid.view_mm if grid is not None else (0.0, 0.0, 0.0, 0.0)
-        reach = self.settings.profile_reach_mm + max(radii, default=0.0)
+        reach = float(AXIAL_OFFSETS_MM[-1]) + max(radii, default=0.0)  # C(d, t) = 1 beyond the last offset
         hx, hy = self.stack.half_extent_mm if self.stack.half_extent_mm is not None else (math.inf, math.inf)
 
         def in_reach(point: np.ndarray) -> bool:

@@ -40,7 +40,7 @@ PROFILE_TUBE_HALF_LENGTH_MM = 100.0
 #: Half width (mm) of the patch whose edge an edge-profile tally launches next to.
 EDGE_HALF_WIDTH_MM = 100.0
 #: Axial offsets t (mm) at which a vein shadow's axial share C(d, t) is tabulated (`tally_axial_shares`).
-AXIAL_OFFSETS_MM = np.array([0.0, 0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.5, 8.0, 10.0, 13.0])
+AXIAL_OFFSETS_MM = np.array([0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.5, 8.0])
 
 
 @dataclass
@@ -332,7 +332,7 @@ def tally_axial_shares(stack: LayerStack, optics: RegionOptics, veins: list[Vein
     free = _vein_free(stack)
     n_l = free.n_layers
     offsets = AXIAL_OFFSETS_MM
-    axial_edges = np.r_[-offsets[:0:-1], offsets]  # -13 ... -0.25, 0, 0.25 ... 13
+    axial_edges = np.r_[-offsets[:0:-1], offsets]  # -8 ... -0.25, 0, 0.25 ... 8
     n_axial = len(axial_edges) + 1
     zero = len(offsets) - 1  # index of the edge at 0
     edges_mm = np.asarray(edges_mm, float)

@@ -18,7 +18,8 @@ C(d, t) the share of an infinite vein's shadow carried by the paths that first m
 ahead along its axis (`render.kernel_tally.tally_axial_shares`; C(d, 0) = ½, C(d, −t) = 1 − C(d, t)).
 Pieces joined end to end add up to the whole vein exactly, whatever C is; the shape of C sets how a
 free end fades (first-contact attribution: measured against the reference walk in
-results/kernel_network_validation.md). An end farther than `reach_mm` from every pixel is at infinity.
+results/kernel_network_validation.md). An end that no pixel sees within the table's last offset lies at
+infinity (there C = 1 and 0).
 """
 from __future__ import annotations
 
@@ -31,7 +32,7 @@ __all__ = ["CAP_LENGTH_PER_RADIUS", "blood_intervals", "polyline_coordinates", "
 
 #: A capsule's hemispherical cap holds the blood of this many radii of tube.
 CAP_LENGTH_PER_RADIUS = 2.0 / 3.0
-#: Step (mm) of the march along a piece's axis out of its junction partners' tubes.
+#: Step (mm) of the march along a piece's axis out of its junction partners' tubes (then bisected).
 CLIP_STEP_MM = 0.02
 #: Slack (mm) along a partner's segment when asking whether a point lies in its (uncapped) tube.
 TUBE_SLACK_MM = 0.01
@@ -42,19 +43,40 @@ def _arc(points: np.ndarray) -> np.ndarray:
     return np.r_[0.0, np.cumsum(np.hypot(*np.diff(points[:, :2], axis=0).T))]
 
 
-def _in_tube(point: np.ndarray, polyline: np.ndarray, radius_mm: float) -> bool:
-    """Whether a 3-D point lies inside the uncapped tube of `radius_mm` around `polyline`."""
+def _in_tube(point: np.ndarray, polyline: np.ndarray, radius_mm: float, slack_mm: float = 0.0) -> bool:
+    """Whether a 3-D point lies inside the uncapped tube of `radius_mm` around `polyline` (its
+    segments lengthened by `slack_mm` at both ends)."""
     a, b = polyline[:-1], polyline[1:]
     seg = b - a
     length = np.linalg.norm(seg, axis=1)
     along = np.einsum("ij,ij->i", point - a, seg) / np.maximum(length, 1e-12)
-    within = (along >= -TUBE_SLACK_MM) & (along <= length + TUBE_SLACK_MM)
+    within = (along >= -slack_mm) & (along <= length + slack_mm)
     foot = a + np.clip(along / np.maximum(length, 1e-12), 0, 1)[:, None] * seg
     return bool(np.any(within & (np.linalg.norm(point - foot, axis=1) < radius_mm)))
 
 
 def _point_at(polyline: np.ndarray, arc: np.ndarray, sigma: float) -> np.ndarray:
     return np.stack([np.interp(sigma, arc, polyline[:, k]) for k in range(3)])
+
+
+def _exit(line: np.ndarray, arc: np.ndarray, end: float, inward: float, tubes) -> float:
+    """Arc length (mm) where the axis, followed from `end` in direction `inward`, leaves the tubes:
+    marched in `CLIP_STEP_MM` steps, then bisected to 1 µm (an end exactly on a partner's end gives
+    that end)."""
+    def inside(sigma: float) -> bool:
+        return any(_in_tube(_point_at(line, arc, sigma), pl, r) for pl, r in tubes)
+
+    if not inside(end):
+        return end
+    length = float(arc[-1])
+    last_in = end
+    while 0.0 <= last_in + inward * CLIP_STEP_MM <= length and inside(last_in + inward * CLIP_STEP_MM):
+        last_in += inward * CLIP_STEP_MM
+    first_out = last_in + inward * CLIP_STEP_MM
+    while abs(first_out - last_in) > 1e-3 * CLIP_STEP_MM:
+        middle = 0.5 * (last_in + first_out)
+        last_in, first_out = (middle, first_out) if inside(middle) else (last_in, middle)
+    return 0.5 * (last_in + first_out)
 
 
 def blood_intervals(polylines: list[np.ndarray], radii_mm: list[float], partners: list[set[int]],
@@ -75,11 +97,8 @@ def blood_intervals(polylines: list[np.ndarray], radii_mm: list[float], partners
                 bounds.append(-inward * math.inf)
                 continue
             tubes = [(polylines[j], radii_mm[j]) for j in sorted(partners[i])]
-            if any(_in_tube(point, pl, r) for pl, r in tubes):
-                sigma = end
-                while 0.0 <= sigma <= length and any(_in_tube(_point_at(line, arc, sigma), pl, r) for pl, r in tubes):
-                    sigma += inward * CLIP_STEP_MM
-                bounds.append(sigma - inward * CLIP_STEP_MM / 2)
+            if any(_in_tube(point, pl, r, TUBE_SLACK_MM) for pl, r in tubes):
+                bounds.append(_exit(line, arc, end, inward, tubes))
             else:
                 bounds.append(end - inward * CAP_LENGTH_PER_RADIUS * radius)
         out.append((bounds[0], bounds[1]))
