@@ -157,12 +157,8 @@ class KernelRenderer(CameraRenderer):
             self._tally_axial_shares(optics, seed, grid, specs, owner, profiles)
         return kernel, profiles, edge
 
-    def _blood_intervals(self, grid: "_Grid | None") -> list[tuple[float, float]]:
-        """Per vein the chart arc-length interval (mm) of the blood it alone holds
-        (`render.vein_ends.blood_intervals`); ends out of the view's reach, or at the patch's sides or
-        the limb's ends, lie at infinity."""
-        lines = [np.stack(c, axis=1) for c in self._vein_depths()]
-        radii = [tube.radius_mm for tube in self.stack.veins]
+    def _partners(self) -> list[set[int]]:
+        """Per vein the indices of the veins it forms a junction with (`junction_with`, both ways)."""
         names = [vein.name for vein in self.scene.veins]
         partners = [set() for _ in names]
         for i, vein in enumerate(self.scene.veins):
@@ -170,6 +166,14 @@ class KernelRenderer(CameraRenderer):
                 j = names.index(other)
                 partners[i].add(j)
                 partners[j].add(i)
+        return partners
+
+    def _blood_intervals(self, grid: "_Grid | None") -> list[tuple[float, float]]:
+        """Per vein the chart arc-length interval (mm) of the blood it alone holds
+        (`render.vein_ends.blood_intervals`); ends out of the view's reach, or at the patch's sides or
+        the limb's ends, lie at infinity."""
+        lines = [np.stack(c, axis=1) for c in self._vein_depths()]
+        radii = [tube.radius_mm for tube in self.stack.veins]
         view = grid.view_mm if grid is not None else (0.0, 0.0, 0.0, 0.0)
         reach = float(AXIAL_OFFSETS_MM[-1]) + max(radii, default=0.0)  # C(d, t) = 1 beyond the last offset
         hx, hy = self.stack.half_extent_mm if self.stack.half_extent_mm is not None else (math.inf, math.inf)
@@ -180,27 +184,51 @@ class KernelRenderer(CameraRenderer):
             near = view[0] - reach <= u <= view[1] + reach and view[2] - reach <= v <= view[3] + reach
             return near and not on_side
 
-        return blood_intervals(lines, radii, partners, in_reach)
+        return blood_intervals(lines, radii, self._partners(), in_reach)
+
+    def _networks(self) -> list[list[int]]:
+        """The veins grouped by junctions (connected components of `_partners`)."""
+        partners, seen, groups = self._partners(), set(), []
+        for start in range(len(partners)):
+            if start in seen:
+                continue
+            group, todo = [], [start]
+            while todo:
+                i = todo.pop()
+                if i not in seen:
+                    seen.add(i)
+                    group.append(i)
+                    todo.extend(partners[i] - seen)
+            groups.append(sorted(group))
+        return groups
 
     def _tally_axial_shares(self, optics: RegionOptics, seed: int, grid: "_Grid | None", specs: list[VeinSpec],
                             owner: list[int], profiles: list[list[ShadowProfile]]) -> None:
-        """C(d, t) for the profiles of every vein with an end in view (`tally_axial_shares`), on the
-        profile's bins out to 4 mm past the wall, attached to its `ShadowProfile`s."""
+        """C(d, t) (`tally_axial_shares`) for every network of veins with an end in view, attached to
+        the `ShadowProfile`s of all its pieces: one table per network, at its pieces' mean depth and
+        radius, so pieces joined end to end add up to the whole vein in every batch (C's noise cancels
+        at a joint). Tallied on the profile's bins out to 4 mm past the wall."""
         ends = [any(math.isfinite(b) for b in interval) for interval in self._blood_intervals(grid)]
-        chosen = [k for k, v in enumerate(owner) if ends[v]]
-        if not chosen:
+        groups = [g for g in self._networks() if any(ends[v] for v in g)]
+        if not groups:
             return
         s = self.settings
-        widest = max(specs[k].radius_mm for k in chosen)
+        group_specs = []
+        for group in groups:
+            own = [specs[k] for k, v in enumerate(owner) if v in group]
+            group_specs.append(VeinSpec(own[0].optics, own[0].layer, float(np.mean([x.depth_mm for x in own])),
+                                        float(np.mean([x.radius_mm for x in own]))))
+        widest = max(x.radius_mm for x in group_specs)
         edges = profile_bin_edges(widest, s)
         edges = edges[edges <= widest + 4.0 + 1e-9]
-        shares = tally_axial_shares(self.stack, optics, [specs[k] for k in chosen], self.surface,
+        shares = tally_axial_shares(self.stack, optics, group_specs, self.surface,
                                     max(s.profile_photons_per_bin // s.batches, 1), edges, s.batches, seed + 2000,
                                     self.scene.render.max_depth)
-        flat = [p for per_vein in profiles for p in per_vein]
         centres = 0.5 * (edges[:-1] + edges[1:])
-        for k, share in zip(chosen, shares):
-            flat[k].axial_share, flat[k].axial_distance_mm = share, centres
+        for group, share in zip(groups, shares):
+            for v in group:
+                for profile in profiles[v]:
+                    profile.axial_share, profile.axial_distance_mm = share, centres
 
     # -- fields on the chart grid ----------------------------------------------------------------
     def _grid(self, u: np.ndarray, v: np.ndarray) -> _Grid:

@@ -307,12 +307,15 @@ def tally_edge_profile(stack: LayerStack, optics: RegionOptics, axis: int, surfa
     return ShadowProfile(centres, ratio[0].real, 0.0, 0.0, interactions, paths, ratio[1] if len(ratio) > 1 else None)
 
 
-def _axial_bin(v, edges_mm: np.ndarray):
-    """Index of the axial bin of v (mm): 0 below the first edge, k past the k-th edge."""
-    index = mi.UInt32(0)
-    for edge in edges_mm:
-        index += dr.select(v >= float(edge), mi.UInt32(1), mi.UInt32(0))
-    return index
+#: Width (mm) of the axial bins of first contacts (every `AXIAL_OFFSETS_MM` is a multiple of it).
+AXIAL_BIN_MM = 0.25
+
+
+def _axial_bin(v, reach_mm: float):
+    """Index of the axial bin of v (mm): 0 below −reach, then `AXIAL_BIN_MM` bins, the last past +reach."""
+    cells = int(round(2 * reach_mm / AXIAL_BIN_MM))
+    index = mi.Int32(dr.floor((v + reach_mm) / AXIAL_BIN_MM)) + 1
+    return mi.UInt32(dr.clip(index, 0, cells + 1))  # reach_mm is the module's constant: no recompilation
 
 
 def tally_axial_shares(stack: LayerStack, optics: RegionOptics, veins: list[VeinSpec], surface,
@@ -331,10 +334,12 @@ def tally_axial_shares(stack: LayerStack, optics: RegionOptics, veins: list[Vein
     C(d, t) = ½[F(d, t) + 1 − F(d, −t)], F the cumulative share (C(d, 0) = ½ exactly)."""
     free = _vein_free(stack)
     n_l = free.n_layers
-    offsets = AXIAL_OFFSETS_MM
-    axial_edges = np.r_[-offsets[:0:-1], offsets]  # -8 ... -0.25, 0, 0.25 ... 8
-    n_axial = len(axial_edges) + 1
-    zero = len(offsets) - 1  # index of the edge at 0
+    reach = float(AXIAL_OFFSETS_MM[-1])
+    cells = int(round(2 * reach / AXIAL_BIN_MM))
+    n_axial = cells + 2  # below -reach, the cells, past +reach
+    edge_mm = -reach + AXIAL_BIN_MM * np.arange(cells + 1)  # the cells' edges: F is tallied at each
+    plus = np.searchsorted(edge_mm, AXIAL_OFFSETS_MM - 1e-9)
+    minus = np.searchsorted(edge_mm, -AXIAL_OFFSETS_MM - 1e-9)
     edges_mm = np.asarray(edges_mm, float)
     bins = len(edges_mm) - 1
     n = bins * photons_per_bin
@@ -344,10 +349,12 @@ def tally_axial_shares(stack: LayerStack, optics: RegionOptics, veins: list[Vein
         ends = [[0.0, -PROFILE_TUBE_HALF_LENGTH_MM, -vein.depth_mm], [0.0, PROFILE_TUBE_HALF_LENGTH_MM, -vein.depth_mm]]
         veined = LayerStack(free.bottoms_mm, kind=free.kind, radius_mm=free.radius_mm, half_extent_mm=None,
                             veins=(VeinTube(np.array(ends), vein.radius_mm, vein.layer),))
-        h, r2 = float(vein.depth_mm), float(vein.radius_mm) ** 2
+        # opaque: one compiled walk serves every vein and frame (literals would compile a kernel each)
+        h, r2 = dr.opaque(mi.Float, float(vein.depth_mm)), dr.opaque(mi.Float, float(vein.radius_mm) ** 2)
+        tagged_from, stride = dr.opaque(mi.UInt32, bins), dr.opaque(mi.UInt32, n_axial)
 
         def tag(pid, touch, v_hit):
-            return dr.select(touch & (pid < bins), bins + pid * n_axial + _axial_bin(v_hit, axial_edges), pid)
+            return dr.select(touch & (pid < tagged_from), tagged_from + pid * stride + _axial_bin(v_hit, reach), pid)
 
         def retag_veined(pid, p, d, step, crosses, nxt):
             return tag(pid, crosses & (nxt == n_l), p.y + step * d.y)
@@ -377,7 +384,7 @@ def tally_axial_shares(stack: LayerStack, optics: RegionOptics, veins: list[Vein
             delta = (tops[0] - tops[1])[bins:].reshape(bins, n_axial)
             total = delta.sum(axis=1, keepdims=True)
             cumulative = np.cumsum(delta, axis=1)[:, :-1] / np.where(total == 0, 1.0, total)  # F at each edge
-            share = 0.5 * (cumulative[:, zero:] + 1 - cumulative[:, zero::-1])
+            share = 0.5 * (cumulative[:, plus] + 1 - cumulative[:, minus])
             share = np.maximum.accumulate(np.clip(share, 0.5, 1.0), axis=1)
             per_batch.append(share)
         shares.append(np.stack(per_batch))
