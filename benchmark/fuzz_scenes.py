@@ -10,8 +10,10 @@ kind (`device.faults.faults_from_data`) and every sensor YAML (`render.sensors.s
 Mutation i is drawn from `default_rng([seed, i])`, so the first N mutations of a longer run are the
 N of a shorter one. Each mutant must be refused with one `ValueError` line naming a field, or be
 accepted with no non-finite or out-of-bound number (`scenes.fuzz.absurd_values`); an accepted scene
-mutant is then rendered through its first camera at 8 x 8 px with 2 spp (two passes of 1 spp, the
-fewest `CameraRenderer.render_band` allows) and must give finite radiance.
+mutant is then rendered through its first camera at 8 x 8 px with its default estimator
+(`render.estimators`: the kernel with the fast interface, every setting of the mutant kept but its
+photon budgets capped at `TINY_KERNEL`; the reference walk with the exact interface, 2 spp: two
+passes of 1 spp, the fewest `CameraRenderer.render_band` allows) and must give finite radiance.
 """
 from __future__ import annotations
 
@@ -32,12 +34,16 @@ import scenes
 from scenes import fuzz
 from scenes.presets import read_scene_data
 
-__all__ = ["Target", "targets", "run_fuzz", "tiny_camera", "render_tiny", "main"]
+__all__ = ["Target", "targets", "run_fuzz", "tiny_camera", "tiny_budgets", "render_tiny", "main"]
 
 #: Side of the square test frame, px.
 FRAME_PX = 8
 #: Samples per pixel of the test frame: two passes of one sample (render_band needs two passes).
 FRAME_SPP = 2
+#: Caps on the kernel's budgets for the test frame (the mutant's smaller values are kept): ~2 s per
+#: frame. Depth steps of at least 2 mm bound the shadow profiles a descending vein needs.
+TINY_KERNEL = {"kernel_photons": 2_000, "profile_photons_per_bin": 32, "batches": 2, "sub_samples": 1}
+TINY_DEPTH_STEP_MM = 2.0
 #: Paths a `--set` may name that do not exist or are malformed.
 _BAD_SET_PATHS = ("", "veins[99].radius_mm", "render..spp", "render.spp.x", "leds[-1].peak_nm", "veins.radius_mm",
                   "cameras[0]]", "nope.deeper")
@@ -197,17 +203,30 @@ def tiny_camera(camera: scenes.Camera, size_px: int = FRAME_PX) -> scenes.Camera
                                      "cy": on_grid((camera.cy + 0.5) * sy - 0.5)})
 
 
+def tiny_budgets(scene: scenes.Scene) -> scenes.Scene:
+    """The scene with its kernel budgets capped at `TINY_KERNEL` and its depth step at least
+    `TINY_DEPTH_STEP_MM` (every other setting kept)."""
+    kernel = scene.render.kernel
+    capped = {k: min(getattr(kernel, k), v) for k, v in TINY_KERNEL.items()}
+    capped["depth_step_mm"] = max(kernel.depth_step_mm, TINY_DEPTH_STEP_MM)
+    tiny = scenes.KernelSettings.model_validate({**kernel.model_dump(), **capped})
+    return scene.model_copy(update={"render": scene.render.model_copy(update={"kernel": tiny})})
+
+
 def render_tiny(scene: scenes.Scene) -> tuple[str, str]:
-    """Render the scene's first camera at 8 x 8 px, 2 spp, first band: ("rendered", ""), ("skipped",
-    why) when there is no camera or no LED to image with, or ("failed", what went wrong)."""
-    from render.image import CameraRenderer
+    """Render the scene's first camera at 8 x 8 px with its default estimator and tiny budgets
+    (`tiny_budgets`; the reference walk at 2 spp), first band: ("rendered", ""), ("skipped", why)
+    when there is no camera or no LED to image with, or ("failed", what went wrong)."""
+    from render.estimators import camera_renderer, estimator_name
 
     cameras = scene.all_cameras()
     if not cameras or not scene.leds:
         return "skipped", "no camera" if not cameras else "no LED array"
     try:
-        image = CameraRenderer(scene, tiny_camera(cameras[0])).render_band(
-            scene.render.bands_nm[0], spp=FRAME_SPP, seed=scene.render.seed)
+        scene = tiny_budgets(scene)
+        spp = FRAME_SPP if estimator_name(scene) == "reference" else scene.render.kernel.sub_samples
+        image = camera_renderer(scene, tiny_camera(cameras[0])).render_band(
+            scene.render.bands_nm[0], spp=spp, seed=scene.render.seed)
     except Exception as err:  # noqa: BLE001 - any render error of an accepted scene is a failure
         return "failed", f"{type(err).__name__}: {err}"
     bad = [k for k in ("radiance", "stderr") if not np.all(np.isfinite(getattr(image, k)))]
@@ -220,11 +239,14 @@ def run_fuzz(mutations: int, seed: int = 0, render: int | None = None,
              progress: Callable[[int], None] | None = None) -> dict[str, Any]:
     """Run `mutations` seeded mutations over `targets()`; render the first `render` accepted scene
     mutants (None: all). Returns counts per target and every failure (empty lists when all is well)."""
+    from render.estimators import estimator_name
+
     all_targets = targets()
     counts = {t.name: {"mutations": 0, "accepted": 0, "refused": 0, "failed": 0, "rendered": 0} for t in all_targets}
     failures: list[dict[str, Any]] = []
     absurd: list[dict[str, Any]] = []
-    renders = {"rendered": 0, "skipped": 0, "failed": 0, "not_rendered": 0, "seconds": 0.0}
+    renders = {"rendered": 0, "skipped": 0, "failed": 0, "not_rendered": 0, "seconds": 0.0,
+               "by_estimator": {"kernel": 0, "reference": 0}}
     render_failures: list[dict[str, Any]] = []
     start = time.perf_counter()
     for i in range(mutations):
@@ -246,15 +268,19 @@ def run_fuzz(mutations: int, seed: int = 0, render: int | None = None,
                     renders["not_rendered"] += 1
                 else:
                     t0 = time.perf_counter()
-                    status, why = render_tiny(target.scene_of(outcome.result))
+                    scene = target.scene_of(outcome.result)
+                    status, why = render_tiny(scene)
                     renders["seconds"] += time.perf_counter() - t0
                     renders[status] += 1
+                    if status == "rendered":
+                        renders["by_estimator"][estimator_name(scene)] += 1
                     count["rendered"] += status == "rendered"
                     if status == "failed":
                         render_failures.append({**record, "problem": why})
         if progress:
             progress(i + 1)
-    limits = {"frame_px": FRAME_PX, "frame_spp": FRAME_SPP, "position_limit_mm": fuzz.POSITION_LIMIT_MM,
+    limits = {"frame_px": FRAME_PX, "frame_spp": FRAME_SPP, "tiny_kernel": TINY_KERNEL,
+              "position_limit_mm": fuzz.POSITION_LIMIT_MM,
               "magnitude_limit": fuzz.MAGNITUDE_LIMIT, "hostile_values": [repr(v) for v in fuzz.HOSTILE_VALUES],
               "scale_factors": list(fuzz.SCALE_FACTORS)}
     return {"mutations": mutations, "seed": seed, "render_limit": render, "limits": limits,
@@ -278,8 +304,9 @@ def _markdown(report: dict[str, Any]) -> str:
         "\"\", [], {}, a string, a bool, 10^30, ...) or scales a number by 10⁻⁶…10⁶; mutation i is drawn from "
         "`default_rng([seed, i])` (`scenes.fuzz`). A mutant must be refused with one `ValueError` line that names "
         "a field, or be accepted with every number finite and within bounds (positions within ±10 m); an "
-        f"accepted scene is rendered through its first camera at {FRAME_PX}×{FRAME_PX} px, {FRAME_SPP} spp "
-        "(two passes of 1 spp), first band, and its radiance must be finite.", "",
+        f"accepted scene is rendered through its first camera at {FRAME_PX}×{FRAME_PX} px with its default "
+        f"estimator (the kernel, its photon budgets capped at {TINY_KERNEL}; the reference walk at {FRAME_SPP} "
+        "spp with the exact interface), first band, and its radiance must be finite.", "",
         "| target | mutations | accepted | rendered | refused (clean ValueError) | failed |",
         "|---|---:|---:|---:|---:|---:|",
         rows,
@@ -287,7 +314,8 @@ def _markdown(report: dict[str, Any]) -> str:
         f"**{total['refused']}** | **{total['failed']}** |", "",
         f"- exceptions other than a one-line `ValueError` naming a field: **{len(report['failures'])}**",
         f"- accepted inputs holding a non-finite or out-of-bound number: **{len(report['absurd_accepted'])}**",
-        f"- accepted scenes rendered at {FRAME_PX}×{FRAME_PX} px with finite radiance: **{r['rendered']}**; "
+        f"- accepted scenes rendered at {FRAME_PX}×{FRAME_PX} px with finite radiance: **{r['rendered']}** "
+        f"({r['by_estimator']['kernel']} with the kernel, {r['by_estimator']['reference']} with the reference walk); "
         f"render failures (exception or non-finite radiance): **{r['failed']}**; skipped (no camera or no LED "
         f"array to image with): {r['skipped']}; not rendered (beyond the render limit): {r['not_rendered']}",
         f"- render time: {r['seconds']:.0f} s, {per_render:.2f} s per frame (Dr.Jit kernel compile included)",

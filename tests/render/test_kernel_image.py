@@ -114,7 +114,16 @@ def test_forearm_cylinder_matches_the_reference_walk():
     assert np.all(np.abs(cols - cols_ref)[skin] < tolerance[skin])
 
 
+#: Seed-to-seed standard deviation (mm) of the kernel's TOF skin bias at these budgets: 5.027 ± 0.019
+#: over seeds 1-6 (the reference's ~0.07 mm dominates the tolerance).
+KERNEL_TOF_BIAS_SE_MM = 0.02
+
+
 def test_tof_path_length_matches_the_reference_and_not_the_camera_distance():
+    """The kernel's TOF skin bias (phase of the tabulated exp(i k L) of the skin's paths, with the
+    glare at zero path) against the independent Monte Carlo's, within 3 combined standard errors
+    (~0.2 mm: a 10 % error of the tabulated optical path, ~0.5 mm, fails it); the same tables at
+    0.5 m and 1 m give the same bias."""
     sys.path.insert(0, str(Path(__file__).parent))
     import test_tof_render as tof_case
 
@@ -134,8 +143,10 @@ def test_tof_path_length_matches_the_reference_and_not_the_camera_distance():
     # against the independent Monte Carlo (benchmark.independent_mc, no renderer code), as the
     # reference walk is in test_tof_independent.py
     reference = tof_skin_bias_mm(scene, 850.0, tof.modulation_frequency_hz, packets=12_000, seed=11)
-    print(f"\nkernel TOF skin bias: {biases}; independent {reference.bias_mm:.2f} ± {reference.bias_se_mm:.2f} mm")
-    assert abs(biases[1000.0] - reference.bias_mm) <= max(0.6, 3 * reference.bias_se_mm)
+    tolerance_mm = 3 * math.hypot(reference.bias_se_mm, KERNEL_TOF_BIAS_SE_MM)
+    print(f"\nkernel TOF skin bias: {biases}; independent {reference.bias_mm:.2f} ± {reference.bias_se_mm:.2f} mm "
+          f"(tolerance {tolerance_mm:.2f} mm)")
+    assert abs(biases[1000.0] - reference.bias_mm) <= tolerance_mm
     assert abs(biases[500.0] - biases[1000.0]) < 0.1  # one set of tables: only a distance error splits them
 
 
@@ -147,9 +158,9 @@ def test_bad_estimator_settings_fail_with_the_field_named():
         camera_renderer(scene, scene.cameras[0], "kernel", interface="exact")
     with pytest.raises(ValueError, match=r"(?s)kernel_photons.*must be in \[2, 1e\+09\], got 0"):
         KernelSettings(kernel_photons=0)
-    with pytest.raises(ValueError, match=r"(?s)cell_mm.*must be in \(0, 100\] mm"):
+    with pytest.raises(ValueError, match=r"(?s)cell_mm.*must be in \[0.05, 2\] mm"):
         KernelSettings(cell_mm=float("nan"))
-    with pytest.raises(ValueError, match=r"render\.kernel\.batches: must be in \[2, 1024\], got 1"):
+    with pytest.raises(ValueError, match=r"render\.kernel\.batches: must be in \[2, 64\], got 1"):
         scene.with_overrides(paths={"render.kernel.batches": 1})
     with pytest.raises(ValueError, match="estimator: 'kernel' needs interface 'fast'"):
         scene.with_overrides(paths={"render.interface": "exact", "render.estimator": "kernel"})

@@ -6,7 +6,7 @@ BMI 25, 850 nm, the SR4000 with its own source on the skin normal, full anisotro
 Reference: `benchmark.independent_mc.tof.tof_skin_bias_mm`, run here (fast-model entry and exit,
 GGX α 0.3 glare at zero path, bias = phase of the summed phasor / 2k). The renderer's bias is read
 from its phasors (`phasor_depth_mm`), without sensor noise, minus the true radial distance per pixel.
-Tolerances: max(0.6 mm, 3σ) against the reference; 3σ between 0.5 m and 1 m (a bias that grows
+Tolerances: 3σ (the standard errors combined) against the reference; 3σ between 0.5 m and 1 m (a bias that grows
 with the LED distance, as the D(1/T − 1)/2 of issue 11's bug, fails it)."""
 import math
 
@@ -55,5 +55,5 @@ def test_rendered_tof_skin_bias_matches_independent_code_at_any_distance():
     print(f"\nTOF skin bias: independent {ref.bias_mm:.2f} ± {ref.bias_se_mm:.2f} mm (no glare "
           f"{ref.bias_no_glare_mm:.2f}; n<L>/2 = {ref.mean_optical_path_mm / 2:.2f}); veinbench 1 m {far:.2f} ± "
           f"{far_se:.2f}, 0.5 m {near:.2f} ± {near_se:.2f} mm")
-    assert abs(far - ref.bias_mm) <= max(0.6, 3 * math.hypot(far_se, ref.bias_se_mm))
+    assert abs(far - ref.bias_mm) <= 3 * math.hypot(far_se, ref.bias_se_mm)
     assert abs(near - far) <= 3 * math.hypot(near_se, far_se)

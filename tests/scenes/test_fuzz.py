@@ -36,6 +36,7 @@ def test_seeded_mutations_are_refused_cleanly_or_accepted_sane_and_renderable(ci
     assert ci_report["absurd_accepted"] == []
     assert ci_report["render_failures"] == []
     assert ci_report["renders"]["rendered"] == CI_RENDERS
+    assert ci_report["renders"]["by_estimator"]["kernel"] > 0  # the default estimator of the fast interface
 
 
 def test_every_target_is_exercised_both_ways(ci_report):
@@ -212,3 +213,38 @@ def test_rules_the_renderer_relies_on_are_checked_by_the_schema(forearm_data):
         Scene.from_data(forearm_data)
     forearm_data["veins"][0]["step_mm"] = 0.2
     assert len(Scene.from_data(forearm_data).geometry().veins[0].points_mm) == 1401
+
+
+@pytest.mark.parametrize("paths, expected", [
+    # was accepted; the kernel then raised TypeError building a 3e301-cell grid
+    ({"render.kernel.cell_mm": 1e-300}, r"render\.kernel\.cell_mm: must be in \[0\.05, 2\] mm, got 1e-300$"),
+    ({"render.kernel.cell_mm": 1e-4, "render.kernel.kernel_half_width_mm": 10.0},
+     r"render\.kernel\.cell_mm: must be in \[0\.05, 2\] mm, got 0\.0001$"),
+    ({"render.kernel.cell_mm": 0.05, "render.kernel.kernel_half_width_mm": 30.0},
+     r"render\.kernel\.kernel_half_width_mm: must be at most 25 mm with cell_mm = 0\.05 \(a kernel grid of at most "
+     r"1001 cells a side\), got 30$"),
+    ({"render.kernel.profile_fine_bin_mm": 1e-300}, r"render\.kernel\.profile_fine_bin_mm: must be in \[0\.02, 2\] mm"),
+    ({"render.kernel.kernel_photons": 10**9}, r"render\.kernel\.kernel_photons: must be at most 4194304 per batch"),
+    ({"render.kernel.profile_photons_per_bin": 10**8},
+     r"render\.kernel\.profile_photons_per_bin: must be at most \d+ \(4194304 photons per batch over the \d+ bins"),
+    ({"render.kernel.kernel_photons": 4}, r"render\.kernel\.kernel_photons: must be at least batches = 8 \(one photon"),
+    ({"render.kernel.batches": 1000}, r"render\.kernel\.batches: must be in \[2, 64\], got 1000$"),
+])
+def test_kernel_budgets_are_bounded_by_the_physics_and_the_memory(paths, expected):
+    """Kernel budgets that would crash the kernel (a grid of 10⁶⁰⁰ cells, batches of no photon or of
+    more than `MAX_BATCH_PHOTONS` lanes) are refused at scene load, in one line naming the field and
+    its allowed range."""
+    scene = load_scene("bench-small")
+    with pytest.raises(SceneError, match=expected) as info:
+        scene.with_overrides(paths=paths)
+    assert "\n" not in str(info.value)
+
+
+def test_the_coarsest_kernel_budgets_allowed_render_with_the_kernel():
+    """The kernel at the coarse end of every bounded field (2 mm cells and bins, 1 mm reaches, bins
+    doubling, 10 mm depth steps) renders the fuzz's 8 x 8 frame with finite radiance."""
+    coarse = {"render.kernel.cell_mm": 2.0, "render.kernel.kernel_half_width_mm": 1.0,
+              "render.kernel.profile_fine_bin_mm": 2.0, "render.kernel.profile_reach_mm": 1.0,
+              "render.kernel.profile_growth": 2.0, "render.kernel.depth_step_mm": 10.0}
+    scene = load_scene("bench-small").with_overrides(paths=coarse)
+    assert render_tiny(scene) == ("rendered", "")
