@@ -14,13 +14,18 @@ plane, or the forearm cylinder unrolled), so one tally per band serves every pix
 integral is a convolution on a grid of chart cells (CONV; Wang, Jacques & Zheng 1995). A vein
 multiplies the result by its shadow profile S(d), d the chart distance of x_p from the vein's
 centreline, tallied once per vein with correlated twin walks (with and without a straight vein of
-the same depth and radius). So
+the same depth and radius). A network's pieces each cast the shadow of the blood they alone hold,
+w_v(x_p) ∈ [0, 1] of their infinite shadow from the axial share of `render.vein_ends` (1 away from
+any end; pieces joined end to end add up to the whole vein). So
 
-    L_sub(x_p) ≈ A(x_p) · [(k ⊛ E)(x_p)] · Π_veins S_v(d_v(x_p)).
+    L_sub(x_p) ≈ A(x_p) · [(k ⊛ E)(x_p)] · Π_veins S_v(d_v(x_p)) ** w_v(x_p).
 
-Approximations (each measured against the `reference` walk; NOTES.md): S is tallied under uniform
-illumination and for a straight vein of constant depth (curved, diving or branching veins use the
-local distance and depth; crossing shadows multiply); texture enters at entry and exit but not at
+Approximations (each measured against the `reference` walk; NOTES.md, results/kernel_validation.md
+and results/kernel_network_validation.md): S is tallied under uniform illumination and for a straight
+vein of constant depth (curved, diving or branching veins use the local distance and depth); the
+shadows of different veins multiply, although neighbouring veins shield each other (the union's
+shadow is weaker: the product reads 10-20 % more contrast between veins 2.5 mm apart and along a
+branch's first millimetres); a free end's fade follows first contacts (too short by ~1 mm); texture enters at entry and exit but not at
 internal reflections (melanin's exp(−2τ) there is averaged out). Glare and the table under the limb
 are summed over every diode at each sub-pixel sample, without sampling noise. The per-pixel
 standard error is the spread over independent table batches. For TOF every table and field has a
@@ -40,8 +45,9 @@ from scipy.signal import fftconvolve
 
 from render.backend import dr, mi
 from render.image import PER_MM2_TO_PER_M2, BandImage, CameraRenderer
-from render.kernel_tally import (AXIAL_OFFSETS_MM, Kernel, ShadowProfile, VeinSpec, tally_axial_shares,
-                                 tally_edge_profile, tally_kernel, tally_vein_profiles)
+from render.kernel_tally import (AXIAL_OFFSETS_MM, PAIR_GAPS_MM, PAIR_REACH_MM, Kernel, PairInteraction, ShadowProfile,
+                                 VeinSpec, tally_axial_shares, tally_edge_profile, tally_kernel,
+                                 tally_pair_interaction, tally_vein_profiles)
 from render.surface_chart import SurfaceChart
 from render.vein_ends import axial_share, blood_intervals, polyline_coordinates
 from render.walk import RegionOptics
@@ -126,9 +132,10 @@ class KernelRenderer(CameraRenderer):
         return ([hx - np.abs(gu)] if self.stack.kind == "planar" else []) + ends
 
     def tables(self, optics: RegionOptics, seed: int, grid: "_Grid | None" = None
-               ) -> tuple[Kernel, list[list[ShadowProfile]], ShadowProfile | None]:
-        """The band's kernel, per vein its shadow profiles at the depth nodes, and the profile of the
-        patch's edges when `grid` reaches within their reach."""
+               ) -> tuple[Kernel, list[list[ShadowProfile]], ShadowProfile | None, PairInteraction | None]:
+        """The band's kernel, per vein its shadow profiles at the depth nodes, the profile of the
+        patch's edges when `grid` reaches within their reach, and the interaction of neighbouring
+        veins when two come within its reach (`_pairs`)."""
         s = self.settings
         kernel = tally_kernel(self.stack, optics, self.surface, s.kernel_photons, s.batches, seed, s.cell_mm,
                               s.kernel_half_width_mm, self.scene.render.max_depth, self.f_mod_hz)
@@ -155,7 +162,30 @@ class KernelRenderer(CameraRenderer):
             for v, profile in zip(owner, tallied):
                 profiles[v].append(profile)
             self._tally_axial_shares(optics, seed, grid, specs, owner, profiles)
-        return kernel, profiles, edge
+        pair = None
+        if self._pairs():
+            mean = VeinSpec(specs[0].optics, specs[0].layer, float(np.mean([x.depth_mm for x in specs])),
+                            float(np.mean([x.radius_mm for x in specs])))
+            pair = tally_pair_interaction(self.stack, optics, mean, reference, self.surface,
+                                          max(s.profile_photons_per_bin // s.batches // 4, 1), s.batches, seed + 3000,
+                                          self.scene.render.max_depth, self.f_mod_hz)
+        return kernel, profiles, edge, pair
+
+    def _pairs(self) -> list[tuple[int, int]]:
+        """Pairs of veins whose walls come within the interaction table's last gap of each other,
+        except pieces joined end to end (their union is the continued vein: `render.vein_ends`)."""
+        lines = [np.stack(c, axis=1) for c in self._vein_depths()]
+        radii = [tube.radius_mm for tube in self.stack.veins]
+        partners = self._partners()
+        out = []
+        for i in range(len(lines)):
+            for j in range(i + 1, len(lines)):
+                ends_i, ends_j = lines[i][[0, -1]], lines[j][[0, -1]]
+                if j in partners[i] and np.min(np.linalg.norm(ends_i[:, None] - ends_j[None], axis=-1)) < 0.01:
+                    continue
+                if _polyline_gap(lines[i], lines[j]) - radii[i] - radii[j] <= PAIR_GAPS_MM[-1]:
+                    out.append((i, j))
+        return out
 
     def _partners(self) -> list[set[int]]:
         """Per vein the indices of the veins it forms a junction with (`junction_with`, both ways)."""
@@ -266,20 +296,22 @@ class KernelRenderer(CameraRenderer):
         return np.stack([field.astype(complex), field * phase])
 
     def _shadow_fields(self, grid: _Grid, profiles: list[list[ShadowProfile]], edge: ShadowProfile | None,
-                       batches: int, with_veins: bool = True) -> list[np.ndarray]:
-        """Per batch, Π over veins of S_v(d) on the grid cells per channel (channels, rows, columns),
-        d and the depth taken at the nearest point of the vein's chart centreline, times the edges'
-        S(e). The distances are computed
-        once; only the tabulated profiles differ between batches. Without veins: the edges only."""
+                       batches: int, with_veins: bool = True, pair: PairInteraction | None = None) -> list[np.ndarray]:
+        """Per batch, Π over veins of S_v(d) ** w_v on the grid cells per channel (channels, rows,
+        columns), d and the depth taken at the nearest point of the vein's chart centreline, w_v its
+        share of the blood (`render.vein_ends`), times each neighbouring pair's interaction
+        K ** (w_i w_j) (`_pair_interaction`) and the edges' S(e). The distances are computed once;
+        only the tabulated profiles differ between batches. Without veins: the edges only."""
         gu, gv = grid.coordinates()
         edge_distances = self._edge_distances(gu, gv) if edge is not None else []
         reach = max((p.distance_mm[-1] for per_vein in profiles for p in per_vein), default=0.0) + grid.cell
         veins = []
         if with_veins:
             for (cu, cv, ch), (a, b) in zip(self._vein_depths(), self._blood_intervals(grid)):
-                dist, depth, sigma, perp = polyline_coordinates(gu, gv, cu, cv, ch, reach)
+                dist, depth, sigma, perp, near_u, near_v = polyline_coordinates(gu, gv, cu, cv, ch, reach)
                 ends = (a, b) if math.isfinite(a) or math.isfinite(b) else None
-                veins.append((perp if ends else dist, depth, sigma, ends))
+                veins.append((perp if ends else dist, depth, sigma, ends, near_u, near_v))
+        pairs = self._pairs() if (with_veins and pair is not None) else []
         rows = np.arange(grid.shape[0])[:, None]
         cols = np.arange(grid.shape[1])[None, :]
         fields = []
@@ -291,12 +323,14 @@ class KernelRenderer(CameraRenderer):
                 for dist in edge_distances:
                     inside = _interp(np.maximum(dist, 0.0), edge.distance_mm, edge.channel(c)[batch])
                     total = total * np.where(dist > edge.distance_mm[-1], 1.0, inside)
-                for (dist, depth, sigma, ends), per_vein in zip(veins, profiles):
+                weights = []
+                for (dist, depth, sigma, ends, _, _), per_vein in zip(veins, profiles):
                     values = [np.where(dist > prof.distance_mm[-1], 1.0,
                                        _interp(dist, prof.distance_mm, prof.channel(c)[batch])) for prof in per_vein]
+                    weight = 1.0 if ends is None else _end_weight(per_vein[0], batch, dist, sigma, ends)
+                    weights.append(weight)
                     if ends is not None:
-                        values = [_with_ends(value, prof, batch, dist, sigma, ends)
-                                  for value, prof in zip(values, per_vein)]
+                        values = [_power(value, weight) for value in values]
                     if len(values) == 1:
                         total = total * values[0]
                         continue
@@ -306,6 +340,9 @@ class KernelRenderer(CameraRenderer):
                     frac = t - k
                     stacked = np.stack(values)
                     total = total * ((1 - frac) * stacked[k, rows, cols] + frac * stacked[k + 1, rows, cols])
+                for i, j in pairs:
+                    total = total * _pair_interaction(pair, c, batch, gu, gv, veins[i], veins[j],
+                                                      weights[i] * weights[j])
                 per_channel.append(total)
             fields.append(per_channel)
         return fields
@@ -342,7 +379,7 @@ class KernelRenderer(CameraRenderer):
         hit = samples["hit"]
         grid = self._grid(samples["u"][hit], samples["v"][hit]) if hit.any() else None
         tables_start = time.perf_counter()
-        kernel, profiles, edge = self.tables(optics, seed, grid)
+        kernel, profiles, edge, pair = self.tables(optics, seed, grid)
         tables_s = time.perf_counter() - tables_start
         batches = self.settings.batches
         channels = 2 if self.f_mod_hz else 1
@@ -350,7 +387,7 @@ class KernelRenderer(CameraRenderer):
         subs = [np.zeros((channels, batches, pixels), dtype) for _ in range(2 if twin else 1)]
         if grid is not None:
             exit_field = self._exit_field(grid)
-            shadows = self._shadow_fields(grid, profiles, edge, batches)
+            shadows = self._shadow_fields(grid, profiles, edge, batches, pair=pair)
             # the twin keeps the patch's edges: only the veins are taken out
             free = self._shadow_fields(grid, profiles, edge, batches, with_veins=False) if twin else None
             for b in range(batches):
@@ -368,7 +405,7 @@ class KernelRenderer(CameraRenderer):
                         if c:
                             sub[c, b] = sub[c, b] + 1j * np.bincount(samples["pix"], weights=value.imag,
                                                                      minlength=pixels)
-        tallies = [p for pv in profiles for p in pv] + ([edge] if edge is not None else [])
+        tallies = [p for pv in profiles for p in pv] + [t for t in (edge, pair) if t is not None]
         stats = {"seconds": time.perf_counter() - start, "tables_seconds": tables_s, "spp": spp, "band_nm": band_nm,
                  "interface": self.interface, "seed": seed, "estimator": "kernel",
                  "interactions": kernel.interactions + sum(p.interactions for p in tallies),
@@ -468,15 +505,63 @@ def _interp(x: np.ndarray, xp: np.ndarray, fp: np.ndarray) -> np.ndarray:
     return np.interp(x, xp, fp)
 
 
-def _with_ends(shadow: np.ndarray, profile: ShadowProfile, batch: int, d: np.ndarray, sigma: np.ndarray,
-               ends: tuple[float, float]) -> np.ndarray:
-    """A piece's shadow with its blood on the arc interval `ends` (`render.vein_ends`):
-    S(d) ** [C(d, b − σ) − C(d, a − σ)], the weight held to [0, 1]."""
+def _end_weight(profile: ShadowProfile, batch: int, d: np.ndarray, sigma: np.ndarray,
+                ends: tuple[float, float]) -> np.ndarray:
+    """A piece's share of its infinite shadow with its blood on the arc interval `ends`
+    (`render.vein_ends`): C(d, b − σ) − C(d, a − σ), held to [0, 1]."""
     a, b = ends
     share = profile.axial_share[batch]
     ahead = axial_share(share, profile.axial_distance_mm, AXIAL_OFFSETS_MM, d, b - sigma)
     behind = axial_share(share, profile.axial_distance_mm, AXIAL_OFFSETS_MM, d, a - sigma)
-    weight = np.clip(ahead - behind, 0.0, 1.0)
+    return np.clip(ahead - behind, 0.0, 1.0)
+
+
+def _power(shadow: np.ndarray, weight) -> np.ndarray:
+    """shadow ** weight for real or complex shadows (near 1)."""
     if np.iscomplexobj(shadow):
         return np.exp(weight * np.log(shadow))
     return np.power(np.maximum(shadow, 1e-300), weight)
+
+
+def _pair_interaction(pair: PairInteraction, channel: int, batch: int, gu: np.ndarray, gv: np.ndarray,
+                      first: tuple, second: tuple, weight) -> np.ndarray:
+    """K(x; Δ) ** weight of two veins on the grid: Δ the chart distance between the nearest points
+    of their axes, x the cell's position along that line from the first's axis (the pair taken as
+    parallel veins there); 1 where either vein is beyond the table's reach or the gap beyond its last."""
+    d_1, _, _, _, u_1, v_1 = first
+    d_2, _, _, _, u_2, v_2 = second
+    reach = pair.radius_mm + PAIR_REACH_MM
+    near = (d_1 < reach) & (d_2 < reach)
+    out = np.ones(gu.shape, complex if channel else float)
+    if not near.any():
+        return out
+    du, dv = u_2[near] - u_1[near], v_2[near] - v_1[near]
+    separation = np.maximum(np.hypot(du, dv), 1e-9)
+    x = ((gu[near] - u_1[near]) * du + (gv[near] - v_1[near]) * dv) / separation
+    table = pair.channel(channel)[batch]  # (gaps, bins)
+    seps = pair.separation_mm
+    i_gap = np.interp(separation, seps, np.arange(len(seps)))
+    i_x = np.interp(x, pair.x_mm, np.arange(len(pair.x_mm)))
+    coords = [i_gap, i_x]
+    if np.iscomplexobj(table):
+        value = map_coordinates(table.real, coords, order=1, mode="nearest") + \
+            1j * map_coordinates(table.imag, coords, order=1, mode="nearest")
+    else:
+        value = map_coordinates(table, coords, order=1, mode="nearest")
+    value = np.where(separation > seps[-1], 1.0, value)
+    w = weight[near] if np.ndim(weight) else weight
+    out[near] = _power(value, w)
+    return out
+
+
+def _polyline_gap(first: np.ndarray, second: np.ndarray) -> float:
+    """Smallest chart distance (mm, u-v plane) between the vertices of one polyline and the segments
+    of the other, both ways."""
+    def one_way(points: np.ndarray, line: np.ndarray) -> float:
+        a, b = line[:-1, :2], line[1:, :2]
+        seg = b - a
+        length2 = np.maximum(np.einsum("ij,ij->i", seg, seg), 1e-12)
+        t = np.clip(np.einsum("pij,ij->pi", points[:, None, :2] - a[None], seg) / length2, 0, 1)
+        foot = a[None] + t[..., None] * seg[None]
+        return float(np.min(np.linalg.norm(points[:, None, :2] - foot, axis=-1)))
+    return min(one_way(first, second), one_way(second, first))

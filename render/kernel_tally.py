@@ -389,3 +389,75 @@ def tally_axial_shares(stack: LayerStack, optics: RegionOptics, veins: list[Vein
             per_batch.append(share)
         shares.append(np.stack(per_batch))
     return shares
+
+
+#: Gaps (mm) between the walls of two parallel veins at which their shadows' interaction is tabulated;
+#: beyond the last the veins' shadows multiply.
+PAIR_GAPS_MM = np.array([0.05, 0.5, 1.0, 2.0, 3.5, 6.0])
+#: Reach (mm) past either vein's wall of the interaction table.
+PAIR_REACH_MM = 5.0
+
+
+@dataclass
+class PairInteraction:
+    """K(x; Δ) = S_ab / (S_a · S_b) per batch (batches, gaps, bins), for two parallel straight veins
+    of `radius_mm` with axes `depth_mm` deep, a at chart u = 0 and b at u = Δ = 2r + gap, for photons
+    entering at u = x (`x_mm`, bin centres); with TOF the phasor's too (complex)."""
+
+    x_mm: np.ndarray
+    separation_mm: np.ndarray
+    interaction: np.ndarray
+    radius_mm: float
+    depth_mm: float
+    interactions: int
+    photons: int
+    phasor_interaction: np.ndarray | None = None
+
+    def channel(self, c: int) -> np.ndarray:
+        return self.interaction if c == 0 else self.phasor_interaction
+
+
+def _straight_tube(free: LayerStack, u_mm: float, vein: VeinSpec) -> VeinTube:
+    """A straight vein along v at chart u (mm), `vein`'s depth and radius, in `free`'s chart."""
+    if free.kind == "cylinder":
+        rho, phi = free.radius_mm - vein.depth_mm, u_mm / free.radius_mm
+        x, z = rho * math.sin(phi), rho * math.cos(phi) - free.radius_mm
+    else:
+        x, z = u_mm, -vein.depth_mm
+    ends = [[x, -PROFILE_TUBE_HALF_LENGTH_MM, z], [x, PROFILE_TUBE_HALF_LENGTH_MM, z]]
+    return VeinTube(np.array(ends), vein.radius_mm, vein.layer)
+
+
+def tally_pair_interaction(stack: LayerStack, optics: RegionOptics, vein: VeinSpec, reference_total: np.ndarray,
+                           surface, photons_per_bin: int, batches: int, seed: int, max_depth: int,
+                           f_mod_hz: float = 0.0, bin_mm: float = 0.25) -> PairInteraction:
+    """How two neighbouring veins shield each other: K(x; Δ) (`PairInteraction`) at the gaps
+    `PAIR_GAPS_MM`, from the same photons walked through the vein-free stack, vein a alone, and per
+    gap vein b alone and both veins (correlated sampling: a path that meets neither scores the same
+    in every walk, one that meets only a the same with and without b until it meets b). The
+    product of two veins' shadows counts the light they both would take twice; K < 1 corrects it."""
+    free = _vein_free(stack)
+    n_l = free.n_layers
+    layers = _layer_coefficients(optics, n_l)
+    one = [np.r_[a, [v]] for a, v in zip(layers, vein.optics)]
+    two = [np.r_[a, [v, v]] for a, v in zip(layers, vein.optics)]
+    separations = 2 * vein.radius_mm + PAIR_GAPS_MM
+    lo, hi = -(vein.radius_mm + PAIR_REACH_MM), float(separations[-1]) + vein.radius_mm + PAIR_REACH_MM
+    edges = np.arange(lo, hi + bin_mm / 2, bin_mm)
+
+    def stack_with(*us: float) -> LayerStack:
+        return LayerStack(free.bottoms_mm, kind=free.kind, radius_mm=free.radius_mm, half_extent_mm=None,
+                          veins=tuple(_straight_tube(free, u, vein) for u in us))
+
+    perturbed = [(stack_with(0.0), one)]
+    for sep in separations:
+        perturbed += [(stack_with(float(sep)), one), (stack_with(0.0, float(sep)), two)]
+    centres, walked, without, interactions, paths = _twin_profiles(
+        perturbed, (free, layers), None, surface, photons_per_bin, edges, lambda x: (x, mi.Float(0.0)), batches,
+        seed, max_depth, f_mod_hz)
+    total = np.asarray(reference_total)[:, None, None]
+    shadows = [1 + (w - without) / total for w in walked]  # (channels, batches, bins)
+    alone_a = shadows[0]
+    k = np.stack([shadows[2 + 2 * g] / (alone_a * shadows[1 + 2 * g]) for g in range(len(separations))], axis=2)
+    return PairInteraction(centres, separations, k[0].real, vein.radius_mm, vein.depth_mm, interactions, paths,
+                           k[1] if len(k) > 1 else None)

@@ -32,6 +32,9 @@ __all__ = ["CAP_LENGTH_PER_RADIUS", "blood_intervals", "polyline_coordinates", "
 
 #: A capsule's hemispherical cap holds the blood of this many radii of tube.
 CAP_LENGTH_PER_RADIUS = 2.0 / 3.0
+#: A junction clips a piece where its axis is the partner's radius plus this many of its own radii
+#: from the partner's axis.
+JUNCTION_CLEARANCE_RADII = 0.0
 #: Step (mm) of the march along a piece's axis out of its junction partners' tubes (then bisected).
 CLIP_STEP_MM = 0.02
 #: Slack (mm) along a partner's segment when asking whether a point lies in its (uncapped) tube.
@@ -96,7 +99,7 @@ def blood_intervals(polylines: list[np.ndarray], radii_mm: list[float], partners
             if not in_reach(point):
                 bounds.append(-inward * math.inf)
                 continue
-            tubes = [(polylines[j], radii_mm[j]) for j in sorted(partners[i])]
+            tubes = [(polylines[j], radii_mm[j] + JUNCTION_CLEARANCE_RADII * radius) for j in sorted(partners[i])]
             if any(_in_tube(point, pl, r, TUBE_SLACK_MM) for pl, r in tubes):
                 bounds.append(_exit(line, arc, end, inward, tubes))
             else:
@@ -106,17 +109,19 @@ def blood_intervals(polylines: list[np.ndarray], radii_mm: list[float], partners
 
 
 def polyline_coordinates(gu: np.ndarray, gv: np.ndarray, cu: np.ndarray, cv: np.ndarray, ch: np.ndarray,
-                         reach_mm: float = math.inf) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                         reach_mm: float = math.inf) -> tuple[np.ndarray, ...]:
     """For the points of a regular chart grid (gu, gv: 2-D, u along columns, v along rows), their
     distance (mm) to the polyline (cu, cv), the polyline's depth `ch` at the nearest point, the
     nearest point's arc length σ (mm; continued past either end along the end segment, so < 0 before
     the start and > the length after the end) and the perpendicular distance to the axis there (to
-    the end segment's line past an end). Only points within `reach_mm` of a segment's bounding box
-    are measured (the others keep an infinite distance)."""
+    the end segment's line past an end), and the nearest point's chart coordinates (u, v). Only
+    points within `reach_mm` of a segment's bounding box are measured (the others keep an infinite
+    distance)."""
     best = np.full(gu.shape, np.inf)
     depth = np.zeros(gu.shape)
     sigma = np.zeros(gu.shape)
     perp = np.full(gu.shape, np.inf)
+    near_u, near_v = np.zeros(gu.shape), np.zeros(gu.shape)
     u_axis, v_axis = gu[0], gv[:, 0]
     arc = _arc(np.stack([cu, cv], axis=1))
     last = len(cu) - 2
@@ -141,7 +146,9 @@ def polyline_coordinates(gu: np.ndarray, gv: np.ndarray, cu: np.ndarray, cv: np.
         depth[rows, cols] = np.where(closer, ch[k] + t * (ch[k + 1] - ch[k]), depth[rows, cols])
         sigma[rows, cols] = np.where(closer, arc[k] + t_arc * math.sqrt(length2), sigma[rows, cols])
         perp[rows, cols] = np.where(closer, np.where(past, line_dist, dist), perp[rows, cols])
-    return best, depth, sigma, perp
+        near_u[rows, cols] = np.where(closer, au + t * du, near_u[rows, cols])
+        near_v[rows, cols] = np.where(closer, av + t * dv, near_v[rows, cols])
+    return best, depth, sigma, perp, near_u, near_v
 
 
 def axial_share(share: np.ndarray, distance_mm: np.ndarray, offsets_mm: np.ndarray, d: np.ndarray,

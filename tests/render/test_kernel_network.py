@@ -1,4 +1,4 @@
-"""The kernel estimator on vein networks: joints, junctions and ends against the reference walk.
+"""The kernel estimator on vein networks: joints, junctions and neighbours against the reference walk.
 
 Scenes: easy-veins-940's planar patch (940 nm, Fitzpatrick II, thin dermis) with one vein network,
 the camera cropped to a strip over the place that matters (0.2 mm per pixel, the camera's own
@@ -24,6 +24,8 @@ WHOLE = [dict(name="a", points=[[0.0, -25.0, DEPTH_MM], [0.0, 25.0, DEPTH_MM]], 
 SPLIT = [dict(name="a", points=[[0.0, -25.0, DEPTH_MM], [0.0, 0.0, DEPTH_MM]], radius_mm=1.0),
          dict(name="b", points=[[0.0, 0.0, DEPTH_MM], [0.0, 25.0, DEPTH_MM]], radius_mm=1.0, junction_with=["a"])]
 TAPER = [SPLIT[0], {**SPLIT[1], "radius_mm": 0.9}]
+PARALLEL = [dict(name="a", points=[[-1.25, -25.0, DEPTH_MM], [-1.25, 25.0, DEPTH_MM]], radius_mm=1.0),
+            dict(name="b", points=[[1.25, -25.0, DEPTH_MM], [1.25, 25.0, DEPTH_MM]], radius_mm=0.9)]
 Y_JUNCTION = [WHOLE[0] | {"name": "trunk"},
               dict(name="branch", points=[[0.0, 0.0, DEPTH_MM], [12.0, 10.0, DEPTH_MM]], radius_mm=0.8,
                    junction_with=["trunk"])]
@@ -69,9 +71,10 @@ def test_a_vein_cut_into_two_pieces_joined_end_to_end_renders_as_the_whole_vein(
     # the taper joint: the product of shadows read 0.21 here against 0.113 ± 0.003 (8 × 2048 spp)
     ("taper joint", TAPER, (59, 69), 0.05),
     # the Y junction's trunk axis 0-2 mm from the branch start: the product read +45 %, the union
-    # of the blood each piece alone holds +8 % (measured 0.143 vs 0.1325 ± 0.0025), the rest is the
-    # two shadows' interaction (NOTES: approximations); guarded at 12 %
-    ("Y junction", Y_JUNCTION, (54, 65), 0.12),
+    # of the blood each piece alone holds without the veins' interaction +8 %
+    ("Y junction", Y_JUNCTION, (54, 65), 0.05),
+    # between two parallel veins 2.5 mm apart (no junction): the product of their shadows read +12.5 %
+    ("parallel veins", PARALLEL, (58, 70), 0.05),
 ])
 def test_network_joint_contrast_follows_the_reference_walk(case, veins, rows, tolerance):
     scene = _scene(veins)
