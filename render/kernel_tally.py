@@ -393,9 +393,9 @@ def tally_axial_shares(stack: LayerStack, optics: RegionOptics, veins: list[Vein
 
 #: Gaps (mm) between the walls of two parallel veins at which their shadows' interaction is tabulated;
 #: beyond the last the veins' shadows multiply.
-PAIR_GAPS_MM = np.array([0.05, 0.5, 1.0, 2.0, 3.5, 6.0])
+PAIR_GAPS_MM = np.array([0.05, 1.0, 2.5, 5.0])
 #: Reach (mm) past either vein's wall of the interaction table.
-PAIR_REACH_MM = 5.0
+PAIR_REACH_MM = 4.0
 
 
 @dataclass
@@ -430,7 +430,7 @@ def _straight_tube(free: LayerStack, u_mm: float, vein: VeinSpec) -> VeinTube:
 
 def tally_pair_interaction(stack: LayerStack, optics: RegionOptics, vein: VeinSpec, reference_total: np.ndarray,
                            surface, photons_per_bin: int, batches: int, seed: int, max_depth: int,
-                           f_mod_hz: float = 0.0, bin_mm: float = 0.25) -> PairInteraction:
+                           f_mod_hz: float = 0.0, bin_mm: float = 0.5) -> PairInteraction:
     """How two neighbouring veins shield each other: K(x; Δ) (`PairInteraction`) at the gaps
     `PAIR_GAPS_MM`, from the same photons walked through the vein-free stack, vein a alone, and per
     gap vein b alone and both veins (correlated sampling: a path that meets neither scores the same
