@@ -42,7 +42,7 @@ FRAME_PX = 8
 FRAME_SPP = 2
 #: Caps on the kernel's budgets for the test frame (the mutant's smaller values are kept): ~2 s per
 #: frame. Depth steps of at least 2 mm bound the shadow profiles a descending vein needs.
-TINY_KERNEL = {"kernel_photons": 2_000, "profile_photons_per_bin": 32, "batches": 2, "sub_samples": 1}
+TINY_KERNEL = {"kernel_photons": 2_000, "profile_photons_per_bin": 64, "batches": 2, "sub_samples": 1}
 TINY_DEPTH_STEP_MM = 2.0
 #: Paths a `--set` may name that do not exist or are malformed.
 _BAD_SET_PATHS = ("", "veins[99].radius_mm", "render..spp", "render.spp.x", "leds[-1].peak_nm", "veins.radius_mm",

@@ -10,7 +10,8 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from .fields import interval
 
-__all__ = ["KernelSettings", "RenderSettings", "MAX_BATCH_PHOTONS", "MAX_KERNEL_GRID_SIDE"]
+__all__ = ["KernelSettings", "RenderSettings", "MAX_BATCH_PHOTONS", "MAX_KERNEL_GRID_SIDE", "MIN_KERNEL_BATCH_PHOTONS",
+           "MIN_PROFILE_BATCH_PHOTONS"]
 
 
 #: Most photons one table batch walks at once (the lanes in flight of one walk): 2^22, a few hundred
@@ -18,6 +19,10 @@ __all__ = ["KernelSettings", "RenderSettings", "MAX_BATCH_PHOTONS", "MAX_KERNEL_
 MAX_BATCH_PHOTONS = 1 << 22
 #: Most cells along a side of the kernel's grid, 2⌈kernel_half_width_mm / cell_mm⌉ + 1 (~10⁶ cells).
 MAX_KERNEL_GRID_SIDE = 1001
+#: Fewest photons per batch of the kernel and per bin and batch of a shadow profile: fewer leave a
+#: batch's total at zero often enough to make the tables' ratios 0/0 (8 per profile bin did so).
+MIN_KERNEL_BATCH_PHOTONS = 100
+MIN_PROFILE_BATCH_PHOTONS = 32
 #: Largest vein radius a scene holds (mm, `scenes.anatomy.Vein`): the widest shadow profile.
 _WIDEST_VEIN_MM = 10.0
 
@@ -32,7 +37,8 @@ class KernelSettings(BaseModel):
     of diffuse light) to 2 mm (the kernel's own width at 1300 nm), reaches from 1 mm to 60 mm (the
     lateral reach of diffuse light in skin and fat, beyond which the kernel keeps the rest in one
     total); and the tables' memory by `MAX_BATCH_PHOTONS` and `MAX_KERNEL_GRID_SIDE`. Every batch
-    walks at least one photon (per bin)."""
+    walks at least `MIN_KERNEL_BATCH_PHOTONS` kernel photons and `MIN_PROFILE_BATCH_PHOTONS` per
+    profile bin."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
@@ -72,10 +78,11 @@ class KernelSettings(BaseModel):
 
     @model_validator(mode="after")
     def _within_memory(self) -> "KernelSettings":
-        for name in ("kernel_photons", "profile_photons_per_bin"):
-            if getattr(self, name) < self.batches:
-                raise ValueError(f"{name}: must be at least batches = {self.batches} (one photon per batch), "
-                                 f"got {getattr(self, name)}")
+        for name, least in (("kernel_photons", MIN_KERNEL_BATCH_PHOTONS),
+                            ("profile_photons_per_bin", MIN_PROFILE_BATCH_PHOTONS)):
+            if getattr(self, name) < least * self.batches:
+                raise ValueError(f"{name}: must be at least {least} per batch ({least * self.batches} for "
+                                 f"{self.batches} batches), got {getattr(self, name)}")
         if self.kernel_photons > MAX_BATCH_PHOTONS * self.batches:
             raise ValueError(f"kernel_photons: must be at most {MAX_BATCH_PHOTONS} per batch "
                              f"({MAX_BATCH_PHOTONS * self.batches} for {self.batches} batches), got {self.kernel_photons}")

@@ -227,13 +227,16 @@ def test_rules_the_renderer_relies_on_are_checked_by_the_schema(forearm_data):
     ({"render.kernel.kernel_photons": 10**9}, r"render\.kernel\.kernel_photons: must be at most 4194304 per batch"),
     ({"render.kernel.profile_photons_per_bin": 10**8},
      r"render\.kernel\.profile_photons_per_bin: must be at most \d+ \(4194304 photons per batch over the \d+ bins"),
-    ({"render.kernel.kernel_photons": 4}, r"render\.kernel\.kernel_photons: must be at least batches = 8 \(one photon"),
+    ({"render.kernel.kernel_photons": 4}, r"render\.kernel\.kernel_photons: must be at least 100 per batch \(800 for 8 "),
+    # 8 photons per profile bin and batch rendered NaN (a batch's edge-profile bin 0/0)
+    ({"render.kernel.kernel_photons": 4000, "render.kernel.profile_photons_per_bin": 64},
+     r"render\.kernel\.profile_photons_per_bin: must be at least 32 per batch \(256 for 8 batches\), got 64$"),
     ({"render.kernel.batches": 1000}, r"render\.kernel\.batches: must be in \[2, 64\], got 1000$"),
 ])
 def test_kernel_budgets_are_bounded_by_the_physics_and_the_memory(paths, expected):
-    """Kernel budgets that would crash the kernel (a grid of 10⁶⁰⁰ cells, batches of no photon or of
-    more than `MAX_BATCH_PHOTONS` lanes) are refused at scene load, in one line naming the field and
-    its allowed range."""
+    """Kernel budgets that would crash the kernel (a grid of 10⁶⁰⁰ cells, batches of too few photons to
+    score or of more than `MAX_BATCH_PHOTONS` lanes) are refused at scene load, in one line naming the
+    field and its allowed range."""
     scene = load_scene("bench-small")
     with pytest.raises(SceneError, match=expected) as info:
         scene.with_overrides(paths=paths)
