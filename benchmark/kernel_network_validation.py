@@ -144,12 +144,18 @@ def report(results: list[dict], context: dict) -> str:
              "rendered by both estimators. Contrast 1 − I/I_free of the window's mean against the kernel's "
              "vein-free twin; agrees when |kernel − reference| ≤ max(3σ, 5 % of the reference). Block z: 2 × 2-pixel "
              "blocks, (kernel − reference)/σ (white noise: rms 1).", "",
-             "| case | what | reference | kernel | bias | agrees | block z rms | block z max |",
-             "|---|---|---:|---:|---:|---|---:|---:|"]
+             "| case | what | reference | kernel | bias | agrees | kernel/reference radiance | block z rms | block z max |",
+             "|---|---|---:|---:|---:|---|---:|---:|---:|"]
     for r in results:
+        ratio = (1 - r["kernel_contrast"]) / (1 - r["reference_contrast"])
         lines.append(f"| {r['case']} | {r['what']} | {r['reference_contrast']:.4f} ± {r['reference_se']:.4f} | "
                      f"{r['kernel_contrast']:.4f} | {100 * r['relative_bias']:+.1f} % | "
-                     f"{'yes' if r['agrees'] else '**no**'} | {r['block_z_rms']:.1f} | {r['block_z_max']:.1f} |")
+                     f"{'yes' if r['agrees'] else '**no**'} | {ratio:.4f} | {r['block_z_rms']:.1f} | "
+                     f"{r['block_z_max']:.1f} |")
+    lines += ["", "Both contrasts are taken against the kernel's vein-free twin, so the kernel's absolute level "
+              "(validated within ±0.5 % in results/kernel_validation.md) enters the reference's contrast: a kernel "
+              "0.3 % darker than the reference reads ~0.003 (≈ 3 % of these contrasts) more contrast than it has; the "
+              "radiance column is the absolute agreement on the window."]
     return "\n".join(lines) + "\n"
 
 
@@ -157,7 +163,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", nargs="*", default=None, help="case names (default: all)")
     parser.add_argument("--out", default="results")
+    parser.add_argument("--report-only", action="store_true", help="rewrite the .md from the JSON already in --out")
     args = parser.parse_args(argv)
+    if args.report_only:
+        import json
+        doc = json.loads((Path(args.out) / "kernel_network_validation.json").read_text())
+        write_text(Path(args.out) / "kernel_network_validation.md", report(doc["cases"], doc["context"]))
+        return 0
     chosen = [c for c in CASES if args.cases is None or c.name in args.cases]
     unknown = set(args.cases or []) - {c.name for c in CASES}
     if unknown:

@@ -50,6 +50,7 @@ from render.kernel_tally import (AXIAL_OFFSETS_MM, PAIR_GAPS_MM, PAIR_REACH_MM, 
                                  tally_pair_interaction, tally_vein_profiles)
 from render.surface_chart import SurfaceChart
 from render.vein_ends import axial_share, blood_intervals, polyline_coordinates
+from scenes.segments import segment_segment_distance
 from render.walk import RegionOptics
 from scenes.settings import KernelSettings
 
@@ -525,18 +526,19 @@ def _power(shadow: np.ndarray, weight) -> np.ndarray:
 
 def _pair_interaction(pair: PairInteraction, channel: int, batch: int, gu: np.ndarray, gv: np.ndarray,
                       first: tuple, second: tuple, weight) -> np.ndarray:
-    """K(x; Δ) ** weight of two veins on the grid: Δ the chart distance between the nearest points
-    of their axes, x the cell's position along that line from the first's axis (the pair taken as
-    parallel veins there); 1 where either vein is beyond the table's reach or the gap beyond its last."""
-    d_1, _, _, _, u_1, v_1 = first
-    d_2, _, _, _, u_2, v_2 = second
+    """K(x; Δ) ** weight of two veins on the grid: Δ the distance between the nearest points of
+    their axes (chart u, v and depth), x the cell's position along that line from the first's axis
+    (the pair taken as parallel veins side by side there, also where one crosses above the other);
+    1 where either vein is beyond the table's reach or the gap beyond its last."""
+    d_1, h_1, _, _, u_1, v_1 = first
+    d_2, h_2, _, _, u_2, v_2 = second
     reach = pair.radius_mm + PAIR_REACH_MM
     near = (d_1 < reach) & (d_2 < reach)
     out = np.ones(gu.shape, complex if channel else float)
     if not near.any():
         return out
     du, dv = u_2[near] - u_1[near], v_2[near] - v_1[near]
-    separation = np.maximum(np.hypot(du, dv), 1e-9)
+    separation = np.maximum(np.sqrt(du * du + dv * dv + (h_2[near] - h_1[near]) ** 2), 1e-9)
     x = ((gu[near] - u_1[near]) * du + (gv[near] - v_1[near]) * dv) / separation
     table = pair.channel(channel)[batch]  # (gaps, bins)
     seps = pair.separation_mm
@@ -555,13 +557,5 @@ def _pair_interaction(pair: PairInteraction, channel: int, batch: int, gu: np.nd
 
 
 def _polyline_gap(first: np.ndarray, second: np.ndarray) -> float:
-    """Smallest chart distance (mm, u-v plane) between the vertices of one polyline and the segments
-    of the other, both ways."""
-    def one_way(points: np.ndarray, line: np.ndarray) -> float:
-        a, b = line[:-1, :2], line[1:, :2]
-        seg = b - a
-        length2 = np.maximum(np.einsum("ij,ij->i", seg, seg), 1e-12)
-        t = np.clip(np.einsum("pij,ij->pi", points[:, None, :2] - a[None], seg) / length2, 0, 1)
-        foot = a[None] + t[..., None] * seg[None]
-        return float(np.min(np.linalg.norm(points[:, None, :2] - foot, axis=-1)))
-    return min(one_way(first, second), one_way(second, first))
+    """Smallest distance (mm) between two chart polylines (u, v, depth), segment to segment."""
+    return float(segment_segment_distance(first[:-1], first[1:], second[:-1], second[1:]).min())
