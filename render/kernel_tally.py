@@ -430,7 +430,7 @@ def _straight_tube(free: LayerStack, u_mm: float, vein: VeinSpec) -> VeinTube:
 
 def tally_pair_interaction(stack: LayerStack, optics: RegionOptics, vein: VeinSpec, reference_total: np.ndarray,
                            surface, photons_per_bin: int, batches: int, seed: int, max_depth: int,
-                           f_mod_hz: float = 0.0, bin_mm: float = 0.5) -> PairInteraction:
+                           f_mod_hz: float = 0.0, bin_mm: float = 0.25) -> PairInteraction:
     """How two neighbouring veins shield each other: K(x; Δ) (`PairInteraction`) at the gaps
     `PAIR_GAPS_MM`, from the same photons walked through the vein-free stack, vein a alone, and per
     gap vein b alone and both veins (correlated sampling: a path that meets neither scores the same
