@@ -71,7 +71,8 @@ def test_a_vein_cut_into_two_pieces_joined_end_to_end_renders_as_the_whole_vein(
     # the taper joint: the product of shadows read 0.21 here against 0.113 ± 0.003 (8 × 2048 spp)
     ("taper joint", TAPER, (59, 69), 0.05),
     # the Y junction's trunk axis 0-2 mm from the branch start: the product read +45 %, the union
-    # of the blood each piece alone holds without the veins' interaction +8 %
+    # of the blood each piece alone holds without the veins' interaction +8 %, with a pair table of
+    # 0.5 mm bins across the pair +6.8 %
     ("Y junction", Y_JUNCTION, (54, 65), 0.05),
     # between two parallel veins 2.5 mm apart (no junction): the product of their shadows read +12.5 %
     ("parallel veins", PARALLEL, (58, 70), 0.05),
