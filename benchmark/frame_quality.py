@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import sys
 import time
 from pathlib import Path
 
@@ -153,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
     version = code_version()
     done = {r["frame"]: r for r in (json.loads(path.read_text())["frames"] if path.exists() else [])
             if r.get("code_version") == version and r.get("scale") == args.scale and r.get("seeds") == list(args.seeds)}
-    context = {"command": "python -m benchmark.frame_quality " + " ".join(argv if argv is not None else []),
+    context = {"command": "python -m benchmark.frame_quality " + " ".join(sys.argv[1:] if argv is None else argv),
                "code_version": version, "machine": platform.platform()}
     results = []
     for spec in frames:

@@ -108,6 +108,11 @@ def _window(camera, half: int):
     return cropped_camera(camera, cx - half + 1, cy - half + 1, 2 * half, 2 * half)
 
 
+def _blocks(image: np.ndarray, half: int) -> np.ndarray:
+    """Means over 2 × 2-pixel blocks of a (2·half)² image."""
+    return image.reshape(half, 2, half, 2).mean(axis=(1, 3))
+
+
 def run_case(case: Case, seeds: int = SEEDS, spp: int = SPP, half: int = HALF_PX) -> dict:
     scene, camera = camera_over(network_scene(case.network), case.point_mm)
     window = _window(camera, half)
@@ -124,8 +129,7 @@ def run_case(case: Case, seeds: int = SEEDS, spp: int = SPP, half: int = HALF_PX
     ref = 1 - runs.mean(0) / i_free
     ref_se = runs.std(0, ddof=1) / math.sqrt(seeds) / i_free
     mean_se = float(np.std(1 - runs.mean(axis=(1, 2)) / i_free.mean(), ddof=1) / math.sqrt(seeds))
-    blocks = lambda a: a.reshape(half, 2, half, 2).mean(axis=(1, 3))  # noqa: E731
-    z = (blocks(kernel) - blocks(ref)) / np.sqrt(blocks(ref_se ** 2) / 4)
+    z = (_blocks(kernel, half) - _blocks(ref, half)) / np.sqrt(_blocks(ref_se ** 2, half) / 4)
     k_mean, r_mean = float(1 - veined.radiance.mean() / i_free.mean()), float(1 - runs.mean() / i_free.mean())
     allowed = max(3 * mean_se, 0.05 * abs(r_mean))
     return {"case": case.name, "what": case.what, "network": case.network, "point_mm": list(case.point_mm),

@@ -22,10 +22,11 @@ any end; pieces joined end to end add up to the whole vein). So
 
 Approximations (each measured against the `reference` walk; NOTES.md, results/kernel_validation.md
 and results/kernel_network_validation.md): S is tallied under uniform illumination and for a straight
-vein of constant depth (curved, diving or branching veins use the local distance and depth); the
-shadows of different veins multiply, although neighbouring veins shield each other (the union's
-shadow is weaker: the product reads 10-20 % more contrast between veins 2.5 mm apart and along a
-branch's first millimetres); a free end's fade follows first contacts (too short by ~1 mm); texture enters at entry and exit but not at
+vein of constant depth (curved, diving or branching veins use the local distance and depth); two
+neighbouring veins' shadows carry the tallied interaction of two parallel veins of the frame's mean
+radius and depth at their nearest points (`tally_pair_interaction`: a branch diverging at 50-90°
+still reads ~+9 % 3-5 mm from its junction); a free end's fade follows first contacts (~1 mm too
+short); texture enters at entry and exit but not at
 internal reflections (melanin's exp(−2τ) there is averaged out). Glare and the table under the limb
 are summed over every diode at each sub-pixel sample, without sampling noise. The per-pixel
 standard error is the spread over independent table batches. For TOF every table and field has a
@@ -35,6 +36,7 @@ leg at each exit; the intensity channel is the frame's radiance (the TOF's DC).
 """
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass
@@ -50,8 +52,8 @@ from render.kernel_tally import (AXIAL_OFFSETS_MM, PAIR_GAPS_MM, PAIR_REACH_MM, 
                                  tally_pair_interaction, tally_vein_profiles)
 from render.surface_chart import SurfaceChart
 from render.vein_ends import axial_share, blood_intervals, polyline_coordinates
-from scenes.segments import segment_segment_distance
 from render.walk import RegionOptics
+from scenes.segments import segment_segment_distance
 from scenes.settings import KernelSettings
 
 
@@ -164,7 +166,7 @@ class KernelRenderer(CameraRenderer):
                 profiles[v].append(profile)
             self._tally_axial_shares(optics, seed, grid, specs, owner, profiles)
         pair = None
-        if self._pairs():
+        if self._pairs:
             mean = VeinSpec(specs[0].optics, specs[0].layer, float(np.mean([x.depth_mm for x in specs])),
                             float(np.mean([x.radius_mm for x in specs])))
             pair = tally_pair_interaction(self.stack, optics, mean, reference, self.surface,
@@ -172,12 +174,13 @@ class KernelRenderer(CameraRenderer):
                                           self.scene.render.max_depth, self.f_mod_hz)
         return kernel, profiles, edge, pair
 
+    @functools.cached_property
     def _pairs(self) -> list[tuple[int, int]]:
         """Pairs of veins whose walls come within the interaction table's last gap of each other,
         except pieces joined end to end (their union is the continued vein: `render.vein_ends`)."""
         lines = [np.stack(c, axis=1) for c in self._vein_depths()]
         radii = [tube.radius_mm for tube in self.stack.veins]
-        partners = self._partners()
+        partners = self._partners
         out = []
         for i in range(len(lines)):
             for j in range(i + 1, len(lines)):
@@ -188,6 +191,7 @@ class KernelRenderer(CameraRenderer):
                     out.append((i, j))
         return out
 
+    @functools.cached_property
     def _partners(self) -> list[set[int]]:
         """Per vein the indices of the veins it forms a junction with (`junction_with`, both ways)."""
         names = [vein.name for vein in self.scene.veins]
@@ -215,11 +219,11 @@ class KernelRenderer(CameraRenderer):
             near = view[0] - reach <= u <= view[1] + reach and view[2] - reach <= v <= view[3] + reach
             return near and not on_side
 
-        return blood_intervals(lines, radii, self._partners(), in_reach)
+        return blood_intervals(lines, radii, self._partners, in_reach)
 
     def _networks(self) -> list[list[int]]:
         """The veins grouped by junctions (connected components of `_partners`)."""
-        partners, seen, groups = self._partners(), set(), []
+        partners, seen, groups = self._partners, set(), []
         for start in range(len(partners)):
             if start in seen:
                 continue
@@ -312,7 +316,7 @@ class KernelRenderer(CameraRenderer):
                 dist, depth, sigma, perp, near_u, near_v = polyline_coordinates(gu, gv, cu, cv, ch, reach)
                 ends = (a, b) if math.isfinite(a) or math.isfinite(b) else None
                 veins.append((perp if ends else dist, depth, sigma, ends, near_u, near_v))
-        pairs = self._pairs() if (with_veins and pair is not None) else []
+        pairs = self._pairs if (with_veins and pair is not None) else []
         rows = np.arange(grid.shape[0])[:, None]
         cols = np.arange(grid.shape[1])[None, :]
         fields = []

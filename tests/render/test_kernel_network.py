@@ -49,12 +49,11 @@ def _kernel_contrast(scene: Scene, camera) -> tuple[np.ndarray, np.ndarray]:
     return veined.radiance, free.radiance
 
 
-def _reference(scene: Scene, camera, seeds: int = 4, spp: int = 1024) -> tuple[float, float, np.ndarray]:
-    """Mean radiance over the strip, its standard error (seeds' spread) and the per-seed images."""
+def _reference(scene: Scene, camera, seeds: int = 4, spp: int = 1024) -> tuple[float, float]:
+    """Mean radiance over the strip and its standard error (the spread over independent seeds)."""
     renderer = CameraRenderer(scene, camera)
-    runs = np.stack([renderer.render_band(940.0, spp=spp, seed=50 + s).radiance for s in range(seeds)])
-    means = runs.mean(axis=(1, 2))
-    return float(means.mean()), float(means.std(ddof=1) / math.sqrt(seeds)), runs
+    means = np.array([renderer.render_band(940.0, spp=spp, seed=50 + s).radiance.mean() for s in range(seeds)])
+    return float(means.mean()), float(means.std(ddof=1) / math.sqrt(seeds))
 
 
 def test_a_vein_cut_into_two_pieces_joined_end_to_end_renders_as_the_whole_vein():
@@ -82,7 +81,7 @@ def test_network_joint_contrast_follows_the_reference_walk(case, veins, rows, to
     camera = _strip(scene, rows)
     veined, free = _kernel_contrast(scene, camera)
     kernel = 1 - veined.mean() / free.mean()
-    ref_mean, ref_se, _ = _reference(scene, camera)
+    ref_mean, ref_se = _reference(scene, camera)
     reference = 1 - ref_mean / free.mean()
     se = ref_se / free.mean()
     allowed = max(3 * se, tolerance * reference)
